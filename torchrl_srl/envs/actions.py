@@ -1,0 +1,69 @@
+"""The paper's six discrete actions (appendix, "Reinforcement learning") and their validation."""
+
+from __future__ import annotations
+
+import torch
+
+#: (steering, acceleration/brake) per action index. Steering is in [-1, 1] with TORCS's sign
+#: (positive steers left); acceleration/brake is in [-1, 1], positive opens the throttle and
+#: negative brakes.
+ACTION_TABLE: tuple[tuple[float, float], ...] = (
+    (-0.5, 0.2),
+    (0.5, 0.2),
+    (-0.2, 0.4),
+    (0.2, 0.4),
+    (0.0, 0.6),
+    (0.0, -0.8),
+)
+NUM_ACTIONS = len(ACTION_TABLE)
+
+_TABLES: dict[torch.device, torch.Tensor] = {}
+
+
+def action_table(device: torch.device | str | None = None) -> torch.Tensor:
+    """The action table as a float32 tensor of shape (NUM_ACTIONS, 2), cached per device."""
+    device = torch.device(device if device is not None else "cpu")
+    table = _TABLES.get(device)
+    if table is None:
+        table = _TABLES[device] = torch.tensor(ACTION_TABLE, dtype=torch.float32, device=device)
+    return table
+
+
+def validate_action(
+    action: torch.Tensor, batch_shape: torch.Size | tuple[int, ...]
+) -> torch.Tensor:
+    """Check an action index tensor at the env boundary and return it as int64 of ``batch_shape``.
+
+    Accepts integer indices of shape ``batch_shape`` (TorchRL's ``Categorical``) or
+    ``(*batch_shape, 1)``. Raises ``ValueError`` naming the bad value otherwise; one-hot actions are
+    rejected with a hint, since silently taking an argmax could hide a policy bug.
+    """
+    batch_shape = torch.Size(batch_shape)
+    if not isinstance(action, torch.Tensor):
+        raise ValueError(f"action must be a torch.Tensor of indices, got {type(action).__name__}")
+    if action.dtype.is_floating_point or action.dtype == torch.bool or action.is_complex():
+        raise ValueError(
+            f"action must hold integer indices in [0, {NUM_ACTIONS}), got dtype {action.dtype}"
+            " (one-hot actions: take .argmax(-1) in the policy)"
+        )
+    if action.shape != batch_shape:
+        if action.shape == (*batch_shape, 1):
+            action = action.squeeze(-1)
+        else:
+            raise ValueError(
+                f"action must have shape {tuple(batch_shape)} (one index per car), "
+                f"got shape {tuple(action.shape)}"
+            )
+    bad = (action < 0) | (action >= NUM_ACTIONS)
+    if bad.any():
+        raise ValueError(
+            f"action index out of range: {action[bad].flatten()[:8].tolist()} "
+            f"(expected integers in [0, {NUM_ACTIONS}))"
+        )
+    return action.long()
+
+
+def decode_action(action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Map validated indices to ``(steer, accel_brake)`` float tensors of the indices' shape."""
+    controls = action_table(action.device)[action]
+    return controls[..., 0], controls[..., 1]

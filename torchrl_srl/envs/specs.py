@@ -1,0 +1,111 @@
+"""Spec builders shared by every backend, so that both envs declare exactly the same interface."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import torch
+from torchrl.data import Bounded, Categorical, Composite, TensorSpec, Unbounded
+
+from torchrl_srl.envs.actions import NUM_ACTIONS
+from torchrl_srl.envs.constants import (
+    CAR_DIM,
+    CAR_KEY,
+    CURVATURE_LOOKAHEAD_M,
+    IMAGE_CHANNELS,
+    IMAGE_SIZE,
+    NUM_TRACK_SENSORS,
+    PIXELS_KEY,
+    STATE_KEY,
+    TRACK_KEY,
+    TRACK_OFF_VALUE,
+    TRACK_SENSOR_RANGE_M,
+)
+
+DeviceLike = torch.device | str | None
+
+
+def make_state_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Composite:
+    """Ground truth under ``"state"``: d_c, alpha, speed, distance along track, curvature ahead."""
+    bs = torch.Size(batch_size)
+
+    def scalar() -> Unbounded:
+        return Unbounded(shape=(*bs, 1), dtype=torch.float32, device=device)
+
+    return Composite(
+        track_pos=scalar(),
+        angle=scalar(),
+        speed_mps=scalar(),
+        distance_m=scalar(),
+        curvature_ahead=Unbounded(
+            shape=(*bs, len(CURVATURE_LOOKAHEAD_M)), dtype=torch.float32, device=device
+        ),
+        shape=bs,
+        device=device,
+    )
+
+
+def make_observation_spec(
+    batch_size: Sequence[int],
+    *,
+    pixels: bool = True,
+    track: bool = True,
+    car: bool = True,
+    state: bool = True,
+    extra: Mapping[str, TensorSpec] | None = None,
+    device: DeviceLike = None,
+) -> Composite:
+    """Observation spec: any subset of the three modalities, the ground truth, and extras.
+
+    ``pixels`` uint8 (*B, 3, 64, 64); ``track`` float32 (*B, 19) in metres, -1 off the track;
+    ``car`` float32 (*B, 5). ``extra`` entries (e.g. TorcsEnv's SCR fields) are added as given.
+    """
+    bs = torch.Size(batch_size)
+    entries: dict[str, TensorSpec] = {}
+    if pixels:
+        entries[PIXELS_KEY] = Bounded(
+            low=0,
+            high=255,
+            shape=(*bs, IMAGE_CHANNELS, IMAGE_SIZE, IMAGE_SIZE),
+            dtype=torch.uint8,
+            device=device,
+        )
+    if track:
+        entries[TRACK_KEY] = Bounded(
+            low=TRACK_OFF_VALUE,
+            high=TRACK_SENSOR_RANGE_M,
+            shape=(*bs, NUM_TRACK_SENSORS),
+            dtype=torch.float32,
+            device=device,
+        )
+    if car:
+        entries[CAR_KEY] = Unbounded(shape=(*bs, CAR_DIM), dtype=torch.float32, device=device)
+    if state:
+        entries[STATE_KEY] = make_state_spec(bs, device)
+    if extra:
+        clash = set(extra) & set(entries)
+        if clash:
+            raise ValueError(f"extra observation keys {sorted(clash)} clash with built-in keys")
+        entries.update(extra)
+    if not entries:
+        raise ValueError("an observation spec needs at least one of pixels, track, car or state")
+    return Composite(entries, shape=bs, device=device)
+
+
+def make_action_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Categorical:
+    """``Categorical(6)``: an int64 index into :data:`torchrl_srl.envs.actions.ACTION_TABLE`."""
+    return Categorical(NUM_ACTIONS, shape=torch.Size(batch_size), dtype=torch.int64, device=device)
+
+
+def make_reward_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Unbounded:
+    return Unbounded(shape=(*torch.Size(batch_size), 1), dtype=torch.float32, device=device)
+
+
+def make_done_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Composite:
+    """``done``, ``terminated`` and ``truncated`` (the step limit), bool (*B, 1)."""
+    bs = torch.Size(batch_size)
+
+    def flag() -> Categorical:
+        return Categorical(2, shape=(*bs, 1), dtype=torch.bool, device=device)
+
+    return Composite(done=flag(), terminated=flag(), truncated=flag(), shape=bs, device=device)

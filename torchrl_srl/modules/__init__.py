@@ -1,0 +1,1 @@
+"""Encoders, shared embedding and affine heads (paper appendix, "Network architectures")."""

@@ -1,0 +1,1 @@
+"""TorchRL LossModules, one per objective of the paper (§II, §III)."""
