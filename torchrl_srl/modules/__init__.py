@@ -1,1 +1,47 @@
-"""Encoders, shared embedding and affine heads (paper appendix, "Network architectures")."""
+"""Encoders, shared embedding and affine heads (paper appendix, "Network architectures").
+
+Start with :func:`make_srl_model`: it builds one :class:`MultimodalEncoder` (any subset of
+pixels/track/car, averaged into a 30-d ``embedding``), the :class:`TransitionEncoder` that embeds a
+batch's observations and next observations in one call, the Q-network for ``DQNLoss`` and every
+SRL head.
+"""
+
+from torchrl_srl.modules.embedding import (
+    FEATURE_SHAPES,
+    MultimodalEncoder,
+    ReuseEmbedding,
+    TransitionEncoder,
+)
+from torchrl_srl.modules.encoders import EMBEDDING_DIM, CarEncoder, PixelEncoder, TrackEncoder
+from torchrl_srl.modules.heads import (
+    ACTION_LOGITS_KEY,
+    ACTION_VALUE_KEY,
+    NEXT_EMBEDDING_PREDICTION_KEY,
+    RECONSTRUCTION_KEYS,
+    RECONSTRUCTION_TARGETS,
+    REWARD_PREDICTION_KEY,
+    AffineHead,
+    downsample_pixels,
+)
+from torchrl_srl.modules.model import SRLModel, make_srl_model
+
+__all__ = [
+    "ACTION_LOGITS_KEY",
+    "ACTION_VALUE_KEY",
+    "EMBEDDING_DIM",
+    "FEATURE_SHAPES",
+    "NEXT_EMBEDDING_PREDICTION_KEY",
+    "RECONSTRUCTION_KEYS",
+    "RECONSTRUCTION_TARGETS",
+    "REWARD_PREDICTION_KEY",
+    "AffineHead",
+    "CarEncoder",
+    "MultimodalEncoder",
+    "PixelEncoder",
+    "ReuseEmbedding",
+    "SRLModel",
+    "TrackEncoder",
+    "TransitionEncoder",
+    "downsample_pixels",
+    "make_srl_model",
+]

@@ -1,1 +1,49 @@
-"""TorchRL LossModules, one per objective of the paper (§II, §III)."""
+"""TorchRL LossModules, one per objective of the paper (§II, §III), and their composition.
+
+One file per equation: :mod:`.autoencoding` (3), :mod:`.reward_prediction` (4), :mod:`.slowness`
+(5), :mod:`.diversity` (6), :mod:`.inverse_dynamics` (7), :mod:`.forward_dynamics` (8),
+:mod:`.qfix` (11); :mod:`.composition` holds eq. (9)/(10) (:class:`SRLLoss`) and
+:mod:`.calibration` the c_i rule of §III-A. The RL term (2) is TorchRL's ``DQNLoss``
+(:func:`make_dqn_loss`).
+
+Every SRL term reads ``embedding`` / ``("next", "embedding")`` written once per batch by
+:class:`~torchrl_srl.modules.TransitionEncoder`, returns ``TensorDict(loss_<name>=...)``, and
+takes ``probe=True`` (head trains, encoder gets no gradient) and ``reduction``.
+"""
+
+from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
+from torchrl_srl.objectives.calibration import calibrate_coefficients, embedding_gradient_norms
+from torchrl_srl.objectives.composition import (
+    PAPER_GAMMA,
+    PAPER_TERMS,
+    SRLLoss,
+    make_dqn_loss,
+    make_srl_terms,
+    sum_losses,
+    unique_parameters,
+)
+from torchrl_srl.objectives.diversity import DiversityLoss
+from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
+from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
+from torchrl_srl.objectives.qfix import QFixLoss
+from torchrl_srl.objectives.reward_prediction import RewardPredictionLoss
+from torchrl_srl.objectives.slowness import SlownessLoss
+
+__all__ = [
+    "PAPER_GAMMA",
+    "PAPER_TERMS",
+    "AutoEncodingLoss",
+    "DiversityLoss",
+    "ForwardDynamicsLoss",
+    "InverseDynamicsLoss",
+    "QFixLoss",
+    "RewardPredictionLoss",
+    "SRLLoss",
+    "SlownessLoss",
+    "calibrate_coefficients",
+    "embedding_gradient_norms",
+    "make_dqn_loss",
+    "make_srl_terms",
+    "sum_losses",
+    "unique_parameters",
+]

@@ -1,0 +1,189 @@
+"""The shared state embedding s(o) and the modules that write it into tensordicts.
+
+- :class:`MultimodalEncoder` reads any non-empty subset of ``pixels``, ``track``, ``car`` and writes
+  ``"embedding"``: the mean of the per-modality encodings (appendix: "averaging over the different
+  modalities"). It is the encoder of the acting policy.
+- :class:`TransitionEncoder` writes ``"embedding"`` and ``("next", "embedding")`` for a batch of
+  transitions in **one** encoder call (root and next observations concatenated along the batch),
+  so that every SRL loss reads both and none re-runs the encoder.
+- :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
+  precomputed ``"embedding"`` while it runs with the live (trainable) parameters, and re-encodes
+  from the observations under any other parameter set. DQNLoss evaluates its value network three
+  times: online on s_t (reuse: the RL gradient reaches the encoder through the shared embedding),
+  with detached online parameters on s_t+1 (double-DQN action choice) and with the target
+  parameters on s_t+1. The last two always re-encode, so the TD target uses the target encoder
+  and never carries gradient through ``("next", "embedding")`` (the pitfall of feeding a
+  grad-carrying next embedding to DQN's value estimator).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+from torch import nn
+
+from torchrl_srl.envs.constants import (
+    CAR_DIM,
+    CAR_KEY,
+    EMBEDDING_KEY,
+    IMAGE_CHANNELS,
+    IMAGE_SIZE,
+    NUM_TRACK_SENSORS,
+    OBSERVATION_KEYS,
+    PIXELS_KEY,
+    TRACK_KEY,
+)
+from torchrl_srl.modules.encoders import EMBEDDING_DIM, CarEncoder, PixelEncoder, TrackEncoder
+
+_ENCODERS: dict[str, type[nn.Module]] = {
+    PIXELS_KEY: PixelEncoder,
+    TRACK_KEY: TrackEncoder,
+    CAR_KEY: CarEncoder,
+}
+#: Trailing (feature) shape each modality's encoder expects.
+FEATURE_SHAPES: dict[str, tuple[int, ...]] = {
+    PIXELS_KEY: (IMAGE_CHANNELS, IMAGE_SIZE, IMAGE_SIZE),
+    TRACK_KEY: (NUM_TRACK_SENSORS,),
+    CAR_KEY: (CAR_DIM,),
+}
+
+
+def validate_modalities(modalities: Sequence[str]) -> tuple[str, ...]:
+    """Return ``modalities`` as a tuple in the canonical order, or raise naming the bad value."""
+    if isinstance(modalities, str):
+        modalities = (modalities,)
+    modalities = tuple(modalities)
+    unknown = [m for m in modalities if m not in _ENCODERS]
+    if unknown:
+        raise ValueError(f"unknown modalities {unknown}: expected a subset of {OBSERVATION_KEYS}")
+    if len(set(modalities)) != len(modalities):
+        raise ValueError(f"modalities {modalities} list a modality twice")
+    if not modalities:
+        raise ValueError(f"at least one modality is needed, a subset of {OBSERVATION_KEYS}")
+    return tuple(m for m in OBSERVATION_KEYS if m in modalities)
+
+
+class MultimodalEncoder(TensorDictModuleBase):
+    """s(o) = mean over the present modalities m of encoder_m(o^m), written under ``out_key``.
+
+    Args:
+        modalities: any non-empty subset of ``("pixels", "track", "car")``.
+        embedding_dim: size of the shared embedding (30 in the paper).
+        obs_keys: optional mapping modality -> tensordict key (defaults to the modality name).
+        out_key: where the embedding is written.
+    """
+
+    def __init__(
+        self,
+        modalities: Sequence[str] = OBSERVATION_KEYS,
+        *,
+        embedding_dim: int = EMBEDDING_DIM,
+        obs_keys: Mapping[str, NestedKey] | None = None,
+        out_key: NestedKey = EMBEDDING_KEY,
+    ) -> None:
+        super().__init__()
+        self.modalities = validate_modalities(modalities)
+        obs_keys = dict(obs_keys or {})
+        stray = set(obs_keys) - set(self.modalities)
+        if stray:
+            raise ValueError(f"obs_keys names modalities {sorted(stray)} not in {self.modalities}")
+        self.embedding_dim = embedding_dim
+        self.encoders = nn.ModuleDict({m: _ENCODERS[m](embedding_dim) for m in self.modalities})
+        self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
+        self.out_keys = [out_key]
+
+    def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
+        """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
+        total = None
+        for modality, key, obs in zip(self.modalities, self.in_keys, observations, strict=True):
+            shape = FEATURE_SHAPES[modality]
+            if tuple(obs.shape[-len(shape) :]) != shape:
+                raise ValueError(
+                    f"{key!r} must have trailing shape {shape} ({modality}), got {tuple(obs.shape)}"
+                )
+            if modality == PIXELS_KEY and obs.dtype != torch.uint8:
+                raise ValueError(
+                    f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
+                )
+            encoded = self.encoders[modality](obs)
+            total = encoded if total is None else total + encoded
+        return total / len(self.modalities)
+
+    def read(self, tensordict: TensorDictBase, prefix: tuple[str, ...] = ()) -> list[torch.Tensor]:
+        """The observation tensors under ``prefix`` (e.g. ``("next",)``), with a clear KeyError."""
+        out = []
+        for key in self.in_keys:
+            full = (*prefix, *((key,) if isinstance(key, str) else key))
+            value = tensordict.get(full, default=None)
+            if value is None:
+                raise KeyError(
+                    f"{type(self).__name__} needs {full!r} (modalities {self.modalities}); "
+                    f"the tensordict has {sorted(map(str, tensordict.keys(True, True)))}"
+                )
+            out.append(value)
+        return out
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.embed(self.read(tensordict)))
+        return tensordict
+
+
+class TransitionEncoder(TensorDictModuleBase):
+    """Writes ``out_key`` and ``("next", out_key)`` with one batched call of ``encoder``.
+
+    Root and next observations are concatenated along the first batch dimension, embedded once,
+    and split again. Gradients flow into the encoder from both halves; losses that must not
+    send gradient through the next embedding detach it themselves.
+    """
+
+    def __init__(self, encoder: MultimodalEncoder) -> None:
+        super().__init__()
+        self.encoder = encoder
+        out_key = encoder.out_keys[0]
+        self.in_keys = [*encoder.in_keys, *[_next(k) for k in encoder.in_keys]]
+        self.out_keys = [out_key, _next(out_key)]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        root = self.encoder.read(tensordict)
+        following = self.encoder.read(tensordict, ("next",))
+        n = root[0].shape[0]
+        both = self.encoder.embed([torch.cat(pair) for pair in zip(root, following, strict=True)])
+        tensordict.set(self.out_keys[0], both[:n])
+        tensordict.set(self.out_keys[1], both[n:])
+        return tensordict
+
+
+class ReuseEmbedding(TensorDictModuleBase):
+    """Encoder stage that reuses a present ``out_key`` when running with the live parameters.
+
+    "Live" means the encoder's parameters are trainable ``nn.Parameter``s (requires_grad). Under a
+    swapped-in detached or target parameter set (``TensorDictParams.to_module``, as DQNLoss does
+    for next states) the embedding is always recomputed from the observations. A frozen encoder
+    (requires_grad False) therefore always re-encodes: correct, only slower.
+    """
+
+    def __init__(self, encoder: MultimodalEncoder) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.in_keys = list(encoder.in_keys)
+        self.out_keys = list(encoder.out_keys)
+        # A module and parameter name to test which parameter set is swapped in.
+        name = next(iter(dict(encoder.named_parameters())))
+        self._probe_path, self._probe_name = name.rsplit(".", 1)
+
+    def _live(self) -> bool:
+        owner = self.encoder.get_submodule(self._probe_path)
+        return getattr(owner, self._probe_name).requires_grad
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self._live() and self.out_keys[0] in tensordict.keys(True):
+            return tensordict
+        return self.encoder(tensordict)
+
+
+def _next(key: NestedKey) -> tuple[str, ...]:
+    return ("next", *((key,) if isinstance(key, str) else key))

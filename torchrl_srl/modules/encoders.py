@@ -1,0 +1,93 @@
+"""One encoder per sensor modality (paper appendix, "Network architectures").
+
+Each encoder is a plain ``nn.Module`` from the env's raw reading (uint8 pixels, metres, m/s) to a
+30-dimensional vector; it normalises its input with :mod:`torchrl_srl.envs.normalisation`, the
+one statement of how readings are scaled. :class:`~torchrl_srl.modules.embedding.MultimodalEncoder`
+averages them into the shared embedding and gives them TensorDict keys.
+
+Normalisation layers of the pixel encoder. The paper adds "normalization layers [31]" (batch
+normalisation) to the Nature-DQN stack. Batch statistics are a poor fit for this model: the
+observations and next observations of a batch are encoded in one call, so with batch norm a
+state's embedding would depend on which other states share its batch (the slowness and
+forward-dynamics targets would see it), and acting on a single observation needs running
+statistics that drift away from the target network's. We use a per-sample normalisation instead:
+``GroupNorm(1, C)`` after every convolution, i.e. layer normalisation over each sample's feature
+map, with a learned per-channel affine. It normalises activations as the paper intends, behaves
+identically in training and evaluation, and makes ``embedding(o)`` a function of ``o`` alone.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from torchrl_srl.envs.constants import CAR_DIM, IMAGE_CHANNELS, IMAGE_SIZE, NUM_TRACK_SENSORS
+from torchrl_srl.envs.normalisation import normalise_car, normalise_pixels, normalise_track
+
+#: Size of the shared state embedding (paper §IV: R^30).
+EMBEDDING_DIM = 30
+
+#: Nature-DQN convolutions (Mnih et al. 2015): (out channels, kernel, stride).
+NATURE_CONVS: tuple[tuple[int, int, int], ...] = ((32, 8, 4), (64, 4, 2), (64, 3, 1))
+
+
+def _conv_out(size: int) -> int:
+    for _, kernel, stride in NATURE_CONVS:
+        size = (size - kernel) // stride + 1
+    return size
+
+
+class PixelEncoder(nn.Module):
+    """o^RGB (uint8, (*B, 3, 64, 64)) -> (*B, 30): Nature-DQN convs with GroupNorm, then linear.
+
+    No final fully connected layer of the DQN stack (appendix); the single linear layer to the
+    embedding follows the flattened 64x4x4 feature map.
+    """
+
+    def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        in_channels = IMAGE_CHANNELS
+        for out_channels, kernel, stride in NATURE_CONVS:
+            layers += [
+                nn.Conv2d(in_channels, out_channels, kernel, stride),
+                nn.GroupNorm(1, out_channels),
+                nn.ReLU(),
+            ]
+            in_channels = out_channels
+        self.convs = nn.Sequential(*layers)
+        side = _conv_out(IMAGE_SIZE)
+        self.linear = nn.Linear(in_channels * side * side, embedding_dim)
+
+    def forward(self, pixels: torch.Tensor) -> torch.Tensor:
+        batch_shape = pixels.shape[:-3]
+        features = self.convs(normalise_pixels(pixels.reshape(-1, *pixels.shape[-3:])))
+        return self.linear(features.flatten(1)).reshape(*batch_shape, -1)
+
+
+class TrackEncoder(nn.Module):
+    """o^T (19 range finders, metres) -> 30: FC 50 - ReLU - FC 25 - ReLU - linear."""
+
+    def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
+        super().__init__()
+        self.net = nn.Sequential(
+            nn.Linear(NUM_TRACK_SENSORS, 50),
+            nn.ReLU(),
+            nn.Linear(50, 25),
+            nn.ReLU(),
+            nn.Linear(25, embedding_dim),
+        )
+
+    def forward(self, track: torch.Tensor) -> torch.Tensor:
+        return self.net(normalise_track(track))
+
+
+class CarEncoder(nn.Module):
+    """o^C (speed, 4 wheel spins) -> 30: FC 25 - ReLU - linear."""
+
+    def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(CAR_DIM, 25), nn.ReLU(), nn.Linear(25, embedding_dim))
+
+    def forward(self, car: torch.Tensor) -> torch.Tensor:
+        return self.net(normalise_car(car))

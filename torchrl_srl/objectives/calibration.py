@@ -1,0 +1,87 @@
+"""Choosing the per-term weights c_i of eq. (9)/(10) by the paper's rule (§III-A).
+
+"They were chosen once, such that the 2-norms of the gradients of the loss terms with respect
+to the embedding vector are of the same order of magnitude during the early stages of learning."
+
+:func:`calibrate_coefficients` measures, for each representation-shaping SRL term, the 2-norm of
+d L_i / d (embedding, next embedding) over the batch, averaged over a few early batches, and sets
+c_i = reference / norm_i, where the reference is the median of those norms (so the weighted
+terms all have the median's gradient norm and c_SRL alone trades them off against the RL term).
+It prints the measured norms, the RL term's norm for comparison, and the chosen c_i.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Iterable
+
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_srl.objectives.composition import SRLLoss, sum_losses
+
+
+def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -> dict[str, float]:
+    """Mean over ``batches`` of ||d L_name / d (embedding, next embedding)||_2 per term.
+
+    The unweighted terms are differentiated; probe-only terms (no gradient reaches the
+    embedding by construction) are left out. The RL term appears as ``"rl"`` when present.
+    """
+    sums: dict[str, float] = {}
+    count = 0
+    for batch in batches:
+        td = batch.copy()
+        loss.transition_encoder(td)
+        embeddings = [td.get(k) for k in loss.transition_encoder.out_keys]
+        values = {
+            name: sum_losses(term(td))
+            for name, term in loss.terms.items()
+            if not getattr(term, "probe", False)
+        }
+        if loss.rl_loss is not None:
+            values["rl"] = sum_losses(loss.rl_loss(td.copy()))
+        for name, value in values.items():
+            grads = torch.autograd.grad(value, embeddings, retain_graph=True, allow_unused=True)
+            norm = sum(g.pow(2).sum() for g in grads if g is not None)
+            sums[name] = sums.get(name, 0.0) + float(torch.as_tensor(norm).sqrt())
+        count += 1
+    if count == 0:
+        raise ValueError("embedding_gradient_norms needs at least one batch")
+    return {name: total / count for name, total in sums.items()}
+
+
+def calibrate_coefficients(
+    loss: SRLLoss,
+    batches: Iterable[TensorDictBase],
+    *,
+    apply: bool = True,
+    printer: Callable[[str], None] | None = print,
+) -> dict[str, float]:
+    """Choose c_i so that every SRL term's embedding-gradient norm equals their median.
+
+    Returns the chosen c_i (probe-only terms keep their current value) and, with ``apply``,
+    writes them into ``loss``. ``printer`` receives one line per term (``None``: silent).
+    """
+    norms = embedding_gradient_norms(loss, batches)
+    srl = {name: norm for name, norm in norms.items() if name != "rl"}
+    zero = [name for name, norm in srl.items() if norm == 0.0]
+    if zero:
+        raise ValueError(
+            f"terms {zero} send no gradient to the embedding on these batches; "
+            "cannot scale them (probe them, or calibrate on other batches)"
+        )
+    chosen = loss.coefs()
+    if srl:
+        reference = statistics.median(srl.values())
+        chosen.update({name: reference / norm for name, norm in srl.items()})
+    if apply:
+        loss.set_coefs(**chosen)
+    if printer is not None:
+        printer(f"{'term':<22}{'|dL/ds|':>12}{'c_i':>12}{'c_i |dL/ds|':>14}")
+        for name, norm in norms.items():
+            if name == "rl":  # unweighted in eq. (9): shown for comparison
+                printer(f"{name:<22}{norm:>12.4g}{'-':>12}{norm:>14.4g}")
+            else:
+                coef = chosen[name]
+                printer(f"{name:<22}{norm:>12.4g}{coef:>12.4g}{coef * norm:>14.4g}")
+    return chosen

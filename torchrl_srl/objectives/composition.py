@@ -1,0 +1,227 @@
+"""Weighted compositions of the losses: eq. (9) ``sim`` and eq. (10) ``alt``.
+
+    L_sim = L_RL + c_SRL (c_1 L_SRL_1 + ... + c_n L_SRL_n)                     (9)
+    L_alt = c_Qfix L_Qfix + c_SRL (c_1 L_SRL_1 + ... + c_n L_SRL_n)             (10)
+
+:class:`SRLLoss` computes the embeddings of a batch once (one :class:`TransitionEncoder` call)
+and evaluates every term on them. It returns one ``loss_<name>`` entry per weighted term; the
+caller sums the entries whose name starts with ``"loss"`` (:func:`sum_losses`). Being one
+``nn.Module`` that holds every network, its ``parameters()`` lists each shared parameter once,
+so ``Adam(srl_loss.parameters())`` is the one optimiser of eq. (9)/(10).
+
+Also here: :func:`make_srl_terms` (the paper's seven SRL terms on an :class:`SRLModel`),
+:func:`make_dqn_loss` (double DQN on the model's Q-network) and :func:`unique_parameters`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable, Mapping, Sequence
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import nn
+from torchrl.objectives import DQNLoss, LossModule
+
+from torchrl_srl.modules.embedding import TransitionEncoder
+from torchrl_srl.modules.model import SRLModel
+from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
+from torchrl_srl.objectives.diversity import DiversityLoss
+from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
+from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
+from torchrl_srl.objectives.qfix import QFixLoss
+from torchrl_srl.objectives.reward_prediction import RewardPredictionLoss
+from torchrl_srl.objectives.slowness import SlownessLoss
+
+#: The paper's SRL terms (§II-B..E with pixels and track auto-encoded, §IV).
+PAPER_TERMS: tuple[str, ...] = (
+    "autoencoding_pixels",
+    "autoencoding_track",
+    "reward_prediction",
+    "slowness",
+    "diversity",
+    "inverse_dynamics",
+    "forward_dynamics",
+)
+#: Discount factor of the appendix.
+PAPER_GAMMA = 0.95
+
+
+def sum_losses(losses: TensorDictBase) -> torch.Tensor:
+    """The sum of every entry whose name starts with ``"loss"`` (TorchRL's convention)."""
+    return sum(v for k, v in losses.items() if k.startswith("loss"))
+
+
+def unique_parameters(*modules: nn.Module) -> list[nn.Parameter]:
+    """Parameters of ``modules``, each listed once (by identity), for one optimiser."""
+    return list({id(p): p for p in itertools.chain(*(m.parameters() for m in modules))}.values())
+
+
+def make_dqn_loss(
+    model: SRLModel, *, gamma: float = PAPER_GAMMA, loss_function: str = "l2"
+) -> DQNLoss:
+    """TorchRL's double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head.
+
+    Build ``HardUpdate``/``SoftUpdate`` on the returned loss (it owns the target parameters).
+    """
+    loss = DQNLoss(
+        model.q_network,
+        double_dqn=True,
+        delay_value=True,
+        action_space=model.action_spec,
+        loss_function=loss_function,
+    )
+    loss.make_value_estimator(gamma=gamma)
+    return loss
+
+
+def make_srl_terms(
+    model: SRLModel,
+    names: Sequence[str] = PAPER_TERMS,
+    *,
+    probe: Iterable[str] = (),
+    detach_forward_target: bool = False,
+) -> dict[str, LossModule]:
+    """The SRL LossModules named in ``names`` on the heads of ``model``.
+
+    ``probe`` names terms built in probe-only mode; auto-encoding terms exist only for the
+    modalities the model reconstructs.
+    """
+    probe = set(probe)
+    stray = probe - set(names)
+    if stray:
+        raise ValueError(f"probe names terms {sorted(stray)} that are not built ({names})")
+    builders = {
+        "reward_prediction": lambda p: RewardPredictionLoss(model.reward_head, probe=p),
+        "slowness": lambda p: SlownessLoss(probe=p),
+        "diversity": lambda p: DiversityLoss(probe=p),
+        "inverse_dynamics": lambda p: InverseDynamicsLoss(model.inverse_head, probe=p),
+        "forward_dynamics": lambda p: ForwardDynamicsLoss(
+            model.forward_head, detach_target=detach_forward_target, probe=p
+        ),
+    }
+    for modality, decoder in model.decoders.items():
+        builders[f"autoencoding_{modality}"] = lambda p, d=decoder, m=modality: AutoEncodingLoss(
+            d, modality=m, probe=p
+        )
+    unknown = [n for n in names if n not in builders]
+    if unknown:
+        raise ValueError(f"unknown SRL terms {unknown}: this model offers {sorted(builders)}")
+    terms = {name: builders[name](name in probe) for name in names}
+    emb, next_emb = model.transition_encoder.out_keys
+    for term in terms.values():
+        fields = term.tensor_keys.__dataclass_fields__
+        renames = {
+            k: v for k, v in (("embedding", emb), ("next_embedding", next_emb)) if k in fields
+        }
+        if renames:
+            term.set_keys(**renames)
+    return terms
+
+
+class SRLLoss(LossModule):
+    """Eq. (9) with ``rl_loss`` (``sim``), eq. (10) with ``qfix`` (the SRL phase of ``alt``), or
+    the SRL terms alone (pre-training), all on one shared encoder.
+
+    Forward: embeds the batch once with ``transition_encoder`` (on a shallow copy; the input
+    tensordict only receives the RL loss's priority entry, e.g. DQN's ``td_error``), then
+    returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
+    and for each SRL term ``loss_<name>`` = c_SRL c_name L_name, plus the unweighted values as
+    detached ``raw_<name>`` metrics. A probe-only term is weighted by c_name alone (it does not
+    shape the representation, so c_SRL, the representation trade-off, does not apply).
+
+    Coefficients are buffers: ``srl_coef``, ``qfix_coef`` (assignable, e.g. ``loss.srl_coef =
+    0.1``) and ``coef_<name>`` (:meth:`set_coefs`).
+
+    Args:
+        transition_encoder: writes ``embedding`` and ``("next", "embedding")``.
+        terms: name -> SRL LossModule (names must be identifiers).
+        coefs: name -> c_name (default 1 for every term).
+        srl_coef: c_SRL.
+        rl_loss: e.g. :func:`make_dqn_loss`; its value network must reuse the precomputed
+            embedding (``SRLModel.q_network`` does) for the RL term to read it.
+        qfix: a :class:`QFixLoss`; qfix_coef: c_Qfix.
+    """
+
+    _schedulable_buffers = frozenset({"srl_coef", "qfix_coef"})
+
+    def __init__(
+        self,
+        transition_encoder: TransitionEncoder,
+        terms: Mapping[str, LossModule],
+        *,
+        coefs: Mapping[str, float] | None = None,
+        srl_coef: float = 1.0,
+        rl_loss: LossModule | None = None,
+        qfix: QFixLoss | None = None,
+        qfix_coef: float = 1.0,
+    ) -> None:
+        super().__init__()
+        bad = [n for n in terms if not n.isidentifier()]
+        if bad:
+            raise ValueError(f"term names must be identifiers, got {bad}")
+        coefs = dict(coefs or {})
+        stray = set(coefs) - set(terms)
+        if stray:
+            raise ValueError(f"coefs name unknown terms {sorted(stray)} (terms: {list(terms)})")
+        if not terms and rl_loss is None and qfix is None:
+            raise ValueError("SRLLoss needs at least one term, an rl_loss or a qfix loss")
+        self.transition_encoder = transition_encoder
+        self.terms = nn.ModuleDict(dict(terms))
+        self.rl_loss = rl_loss
+        self.qfix = qfix
+        self.register_coeff_buffer("srl_coef", float(srl_coef))
+        self.register_coeff_buffer("qfix_coef", float(qfix_coef))
+        for name in terms:
+            self.register_coeff_buffer(f"coef_{name}", float(coefs.get(name, 1.0)))
+
+    @property
+    def in_keys(self):
+        keys = list(self.transition_encoder.in_keys)
+        for module in (*self.terms.values(), self.rl_loss, self.qfix):
+            if module is not None:
+                keys.extend(module.in_keys)
+        produced = set(self.transition_encoder.out_keys)
+        return [k for k in dict.fromkeys(keys) if k not in produced]
+
+    @property
+    def out_keys(self):
+        keys = ["loss_rl"] if self.rl_loss is not None else []
+        keys += ["loss_qfix"] if self.qfix is not None else []
+        return keys + [f"loss_{name}" for name in self.terms]
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        pass
+
+    def coefs(self) -> dict[str, float]:
+        """c_name per term."""
+        return {name: getattr(self, f"coef_{name}").item() for name in self.terms}
+
+    def set_coefs(self, **coefs: float) -> None:
+        """Set c_name in place (keeps device and dtype)."""
+        for name, value in coefs.items():
+            if name not in self.terms:
+                raise ValueError(f"unknown term {name!r} (terms: {list(self.terms)})")
+            getattr(self, f"coef_{name}").fill_(float(value))
+
+    def term_weight(self, name: str) -> torch.Tensor:
+        """The total weight of term ``name``: c_SRL c_name, or c_name for a probe-only term."""
+        coef = getattr(self, f"coef_{name}")
+        return coef if getattr(self.terms[name], "probe", False) else self.srl_coef * coef
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        td = tensordict.copy()
+        self.transition_encoder(td)
+        out = {}
+        if self.rl_loss is not None:
+            out["loss_rl"] = sum_losses(self.rl_loss(td))
+            priority = getattr(self.rl_loss.tensor_keys, "priority", None)
+            if priority is not None and priority in td.keys(True):
+                tensordict.set(priority, td.get(priority))
+        if self.qfix is not None:
+            out["loss_qfix"] = self.qfix_coef * sum_losses(self.qfix(td))
+        for name, term in self.terms.items():
+            value = sum_losses(term(td))
+            out[f"loss_{name}"] = self.term_weight(name) * value
+            out[f"raw_{name}"] = value.detach()
+        return TensorDict(out, batch_size=[])

@@ -1,0 +1,134 @@
+"""Q-fix, eq. (11): L_Qfix = ( Q(s(o), a) - Q^i(s(o), a) )^2, against a snapshot Q^i."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+from torchrl.objectives import LossModule
+
+from torchrl_srl.envs.constants import EMBEDDING_KEY
+from torchrl_srl.modules.heads import ACTION_VALUE_KEY
+from torchrl_srl.objectives.common import REDUCTIONS
+
+
+class QFixLoss(LossModule):
+    """Keep the Q-values of pre-drawn experiences close to their values at the start of an SRL
+    phase (eq. 11, used by the ``alt`` method, eq. 10).
+
+    The paper's literal form (§III-B): "First, we predetermine the experiences that will be
+    sampled from the experience buffer. For these experiences, we determine the predicted
+    Q-values with the current network parameters". :meth:`snapshot_` does exactly that for a
+    batch of pre-drawn experiences: it evaluates the Q-network on them (from the observations,
+    no gradient), keeps the result as the buffer ``q_snapshot`` (in ``state_dict``, never a
+    parameter, never under a ``target_`` name, so no target updater touches it) and writes each
+    experience's row number under ``snapshot_index``. :meth:`forward` then takes any sub-batch of
+    those experiences (e.g. ``experiences.split(16)``) and compares the current Q-values with
+    their snapshot rows.
+
+    L_Qfix = sum_a ( Q(s(o), a) - Q^i(s(o), a) )^2 per experience (all actions: the motivation
+    is that the ordering of the action values, i.e. the policy, should not change), or only
+    a = the stored action with ``taken_action_only=True``; reduced over the batch.
+
+    Keys: reads the Q-network's inputs (a precomputed ``embedding`` is reused, see
+    :class:`~torchrl_srl.modules.ReuseEmbedding`), ``snapshot_index``, and ``action`` with
+    ``taken_action_only``; writes ``loss_qfix``.
+
+    Gradient: into the Q head and, through ``embedding``, into the encoder; none into the
+    snapshot.
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        action_value: NestedKey = ACTION_VALUE_KEY
+        action: NestedKey = "action"
+        embedding: NestedKey = EMBEDDING_KEY
+        snapshot_index: NestedKey = "snapshot_index"
+        priority_weight: NestedKey = "priority_weight"
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+    out_keys: ClassVar[list[str]] = ["loss_qfix"]
+
+    def __init__(
+        self,
+        q_network: TensorDictModuleBase,
+        *,
+        taken_action_only: bool = False,
+        reduction: str = "mean",
+        use_prioritized_weights: str | bool = "auto",
+    ) -> None:
+        super().__init__()
+        if reduction not in REDUCTIONS:
+            raise ValueError(f"reduction must be one of {REDUCTIONS}, got {reduction!r}")
+        self.q_network = q_network
+        self.taken_action_only = taken_action_only
+        self.reduction = reduction
+        self.use_prioritized_weights = use_prioritized_weights
+        self.register_buffer("q_snapshot", torch.zeros(0))
+        self._in_keys = None
+
+    def _set_in_keys(self) -> None:
+        keys = [
+            self.tensor_keys.embedding,
+            *self.q_network.in_keys,
+            self.tensor_keys.snapshot_index,
+        ]
+        if self.taken_action_only:
+            keys.append(self.tensor_keys.action)
+        self._in_keys = list(dict.fromkeys(keys))
+
+    @property
+    def in_keys(self):
+        if self._in_keys is None:
+            self._set_in_keys()
+        return self._in_keys
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        self._set_in_keys()
+
+    @torch.no_grad()
+    def snapshot_(self, experiences: TensorDictBase) -> None:
+        """Store Q^i for ``experiences`` (1-D batch) and write their ``snapshot_index`` in place.
+
+        The Q-values are computed from the observations with the current parameters; any
+        ``embedding`` already in ``experiences`` is ignored, since it may be stale.
+        """
+        if experiences.batch_dims != 1:
+            raise ValueError(
+                f"snapshot_ takes a flat batch of experiences, got batch size "
+                f"{tuple(experiences.batch_size)}"
+            )
+        fresh = experiences.exclude(self.tensor_keys.embedding)
+        self.q_snapshot = self.q_network(fresh).get(self.tensor_keys.action_value).clone()
+        experiences.set(
+            self.tensor_keys.snapshot_index,
+            torch.arange(experiences.shape[0], device=self.q_snapshot.device),
+        )
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        if self.q_snapshot.numel() == 0:
+            raise RuntimeError("QFixLoss has no snapshot: call snapshot_(experiences) first")
+        index = tensordict.get(self.tensor_keys.snapshot_index, default=None)
+        if index is None:
+            raise KeyError(
+                f"QFixLoss reads {self.tensor_keys.snapshot_index!r}: pass sub-batches of the "
+                "experiences given to snapshot_(), which wrote it"
+            )
+        q_values = self.q_network(tensordict.copy()).get(self.tensor_keys.action_value)
+        snapshot = self.q_snapshot[index]
+        if self.taken_action_only:
+            action = tensordict.get(self.tensor_keys.action)
+            if action.shape == q_values.shape:  # one-hot
+                action = action.argmax(-1)
+            action = action.reshape(*q_values.shape[:-1], 1).long()
+            q_values, snapshot = q_values.gather(-1, action), snapshot.gather(-1, action)
+        per_sample = (q_values - snapshot).pow(2).sum(-1)
+        loss = self._reduce_loss(
+            per_sample, tensordict, weights=self._maybe_get_priority_weight(tensordict)
+        )
+        return TensorDict({self.out_keys[0]: loss}, batch_size=[])
