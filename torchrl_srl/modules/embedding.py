@@ -7,8 +7,8 @@
   transitions in **one** encoder call (root and next observations concatenated along the batch),
   so that every SRL loss reads both and none re-runs the encoder.
 - :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
-  precomputed ``"embedding"`` while it runs with the live (trainable) parameters, and re-encodes
-  from the observations under any other parameter set. DQNLoss evaluates its value network three
+  precomputed ``"embedding"`` while it runs with the live parameters, and re-encodes from the
+  observations under any other parameter set. DQNLoss evaluates its value network three
   times: online on s_t (reuse: the RL gradient reaches the encoder through the shared embedding),
   with detached online parameters on s_t+1 (double-DQN action choice) and with the target
   parameters on s_t+1. The last two always re-encode, so the TD target uses the target encoder
@@ -160,10 +160,12 @@ class TransitionEncoder(TensorDictModuleBase):
 class ReuseEmbedding(TensorDictModuleBase):
     """Encoder stage that reuses a present ``out_key`` when running with the live parameters.
 
-    "Live" means the encoder's parameters are trainable ``nn.Parameter``s (requires_grad). Under a
-    swapped-in detached or target parameter set (``TensorDictParams.to_module``, as DQNLoss does
-    for next states) the embedding is always recomputed from the observations. A frozen encoder
-    (requires_grad False) therefore always re-encodes: correct, only slower.
+    "Live" means the encoder holds its own registered ``nn.Parameter`` objects, checked by
+    identity. Under any swapped-in parameter set (``TensorDictParams.to_module``: DQNLoss's
+    detached online copy and target parameters, other losses' target networks, whether or not
+    the swap wraps them as Parameters) the embedding is recomputed from the observations, so a
+    target network never reads an embedding made by the online encoder. Replacing the
+    encoder's parameter objects disables the reuse (correct, only slower).
     """
 
     def __init__(self, encoder: MultimodalEncoder) -> None:
@@ -171,16 +173,17 @@ class ReuseEmbedding(TensorDictModuleBase):
         self.encoder = encoder
         self.in_keys = list(encoder.in_keys)
         self.out_keys = list(encoder.out_keys)
-        # A module and parameter name to test which parameter set is swapped in.
-        name = next(iter(dict(encoder.named_parameters())))
+        # One parameter, by module path and name, tells which parameter set is swapped in.
+        name, parameter = next(iter(encoder.named_parameters()))
         self._probe_path, self._probe_name = name.rsplit(".", 1)
+        self._live_parameter = (parameter,)  # a tuple: not registered a second time
 
     def _live(self) -> bool:
         owner = self.encoder.get_submodule(self._probe_path)
-        return getattr(owner, self._probe_name).requires_grad
+        return getattr(owner, self._probe_name) is self._live_parameter[0]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if self._live() and self.out_keys[0] in tensordict.keys(True):
+        if self.out_keys[0] in tensordict.keys(True) and self._live():
             return tensordict
         return self.encoder(tensordict)
 

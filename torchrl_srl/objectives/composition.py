@@ -77,16 +77,19 @@ def make_dqn_loss(
 
 def make_srl_terms(
     model: SRLModel,
-    names: Sequence[str] = PAPER_TERMS,
+    names: Sequence[str] | None = None,
     *,
     probe: Iterable[str] = (),
     detach_forward_target: bool = False,
 ) -> dict[str, LossModule]:
     """The SRL LossModules named in ``names`` on the heads of ``model``.
 
-    ``probe`` names terms built in probe-only mode; auto-encoding terms exist only for the
-    modalities the model reconstructs.
+    ``names`` defaults to the paper's terms the model supports (auto-encoding terms exist only
+    for the modalities it reconstructs). ``probe`` names terms built in probe-only mode.
     """
+    if names is None:
+        reconstructed = {f"autoencoding_{m}" for m in model.decoders}
+        names = [n for n in PAPER_TERMS if not n.startswith("autoencoding_") or n in reconstructed]
     probe = set(probe)
     stray = probe - set(names)
     if stray:

@@ -75,9 +75,10 @@ class DiversityLoss(SRLLossBase):
             index = index.reshape(-1)
             keep &= (index[:, None] - index[None, :]).abs() > 1
         squared = (embedding[:, None, :] - embedding[None, :, :]).pow(2).sum(-1)
-        # sqrt has an infinite slope at 0: excluded pairs (the diagonal, repeats) get a dummy 1
-        # so that no NaN reaches the gradient through the masked entries.
-        distance = torch.where(keep, squared, torch.ones_like(squared)).sqrt()
+        # sqrt has an infinite slope at 0: excluded pairs get a dummy 1 and kept pairs at
+        # (numerically) zero distance a floor of 1e-12, so no NaN reaches the gradient; at an
+        # exact tie the gradient is 0, a valid subgradient of the norm.
+        distance = torch.where(keep, squared, torch.ones_like(squared)).clamp_min(1e-12).sqrt()
         pairwise = torch.where(keep, torch.exp(-distance), torch.zeros_like(distance))
         if self.reduction == "none":
             loss = pairwise

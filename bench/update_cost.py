@@ -1,0 +1,315 @@
+"""Time per update at batch 16 with all three modalities: TorchRL losses vs plain PyTorch.
+
+Three methods, each next to a plain PyTorch implementation of the same maths (same nn.Module
+layers called on tensors, no tensordict, no parameter swapping) timed in the same run:
+
+- rl:  double DQN (eq. 2) with a target encoder and Q head, hard target update.
+- sim: eq. (9), DQN plus the seven SRL terms on one encoder.
+- alt: one SRL-phase update (eq. 10: Q-fix plus the SRL terms) plus one RL-phase update.
+       The Q-fix snapshot is taken once per SRL phase (hundreds of updates); its cost per
+       experience is printed separately and not included.
+
+Each update is forward (loss), backward, Adam step (and the target update for DQN). Rounds of
+the implementations are interleaved and the median over rounds is reported, per torch thread
+count and with/without torch.compile of the loss function. The last line is the default
+configuration (first --threads value, eager):
+
+    rl/plain=R.RR sim/plain=S.SS alt/plain=A.AA
+
+Usage: PYTHONPATH=. python bench/update_cost.py [--threads 1 2] [--compile off|on|both]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import statistics
+import time
+import warnings
+
+import torch
+import torch.nn.functional as F
+from torchrl.objectives import HardUpdate
+
+from torchrl_srl.envs.specs import make_observation_spec
+from torchrl_srl.modules import downsample_pixels, make_srl_model
+from torchrl_srl.modules.model import SRLModel
+from torchrl_srl.objectives import (
+    PAPER_GAMMA,
+    QFixLoss,
+    SRLLoss,
+    make_dqn_loss,
+    make_srl_terms,
+    sum_losses,
+    unique_parameters,
+)
+
+BATCH = 16
+LR = 3e-4  # appendix
+HARD_UPDATE = 50
+STAGES = ("forward", "backward", "step")
+METHODS = ("rl", "sim", "alt")
+
+
+def make_batch(batch: int, seed: int = 0):
+    torch.manual_seed(seed)
+    spec = make_observation_spec((batch,), state=False)
+    td = spec.rand()
+    td["next"] = spec.rand()
+    td["action"] = torch.randint(0, 6, (batch,))
+    td["next", "reward"] = torch.randn(batch, 1)
+    td["next", "done"] = torch.zeros(batch, 1, dtype=torch.bool)
+    td["next", "terminated"] = torch.rand(batch, 1) < 0.1
+    td["index"] = torch.randperm(20_000)[:batch]
+    return td
+
+
+# --- TorchRL ---------------------------------------------------------------------------------
+class TorchRLImpl:
+    """The library path: DQNLoss on SRLModel.q_network, SRLLoss for the SRL terms."""
+
+    def __init__(self, model: SRLModel, method: str, compile_loss: bool):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self.dqn = make_dqn_loss(model)
+            self.updater = HardUpdate(self.dqn, value_network_update_interval=HARD_UPDATE)
+        terms = make_srl_terms(model)
+        if method == "rl":
+            self.phases = [self._dqn_loss]
+        elif method == "sim":
+            self.sim = SRLLoss(model.transition_encoder, terms, rl_loss=self.dqn)
+            self.phases = [lambda td: sum_losses(self.sim(td))]
+        else:
+            self.qfix = QFixLoss(model.q_network)
+            self.srl = SRLLoss(model.transition_encoder, terms, qfix=self.qfix)
+            self.phases = [lambda td: sum_losses(self.srl(td)), self._dqn_loss]
+        modules = [self.dqn] + ([self.srl] if method == "alt" else [])
+        modules += [self.sim] if method == "sim" else []
+        self.optim = torch.optim.Adam(unique_parameters(*modules), lr=LR)
+        if compile_loss:
+            self.phases = [torch.compile(p) for p in self.phases]
+
+    def _dqn_loss(self, td):
+        return self.dqn(td)["loss"]
+
+    def prepare(self, td):
+        if hasattr(self, "qfix"):
+            self.qfix.snapshot_(td)
+        return td
+
+    def step(self):
+        self.optim.step()
+        self.optim.zero_grad(set_to_none=True)
+        self.updater.step()
+
+
+# --- plain PyTorch ---------------------------------------------------------------------------
+class PlainImpl:
+    """The same maths on tensors: encoders, heads and target copies called directly."""
+
+    def __init__(self, model: SRLModel, method: str, compile_loss: bool):
+        self.encoders = list(model.encoder.encoders.values())
+        self.q = model.q_head.module
+        self.target_encoders = copy.deepcopy(self.encoders)
+        self.target_q = copy.deepcopy(self.q)
+        for p in [*self.target_q.parameters()] + [
+            p for e in self.target_encoders for p in e.parameters()
+        ]:
+            p.requires_grad_(False)
+        self.recon_pixels = model.decoders["pixels"].module
+        self.recon_track = model.decoders["track"].module
+        self.reward = model.reward_head.module
+        self.forward_dyn = model.forward_head.module
+        self.inverse = model.inverse_head.module
+        self.snapshot = None
+        self.updates = 0
+        if method == "rl":
+            self.phases = [self.rl_loss]
+        elif method == "sim":
+            self.phases = [self.sim_loss]
+        else:
+            self.phases = [self.srl_phase_loss, self.rl_loss]
+        self.optim = torch.optim.Adam(model.parameters(), lr=LR)
+        if compile_loss:
+            self.phases = [torch.compile(p) for p in self.phases]
+
+    @staticmethod
+    def embed(encoders, observations):
+        return sum(e(o) for e, o in zip(encoders, observations, strict=True)) / len(encoders)
+
+    def td_error(self, emb, next_emb_online, b):
+        q_taken = self.q(emb).gather(1, b["action"][:, None]).squeeze(1)
+        with torch.no_grad():
+            if next_emb_online is None:
+                next_emb_online = self.embed(self.encoders, b["next_obs"])
+            next_action = self.q(next_emb_online).argmax(1, keepdim=True)
+            next_emb = self.embed(self.target_encoders, b["next_obs"])
+            next_q = self.target_q(next_emb).gather(1, next_action).squeeze(1)
+            target = b["reward"] + PAPER_GAMMA * (~b["terminated"]).float() * next_q
+        return (q_taken - target).pow(2).mean()
+
+    def rl_loss(self, b):
+        return self.td_error(self.embed(self.encoders, b["obs"]), None, b)
+
+    def both(self, b):
+        obs = [torch.cat(pair) for pair in zip(b["obs"], b["next_obs"], strict=True)]
+        emb, next_emb = self.embed(self.encoders, obs).split(BATCH)
+        return emb, next_emb
+
+    def srl_terms(self, emb, next_emb, b):
+        pixels = b["obs"][0]
+        a = b["action"]
+        ae_pixels = (self.recon_pixels(emb) - downsample_pixels(pixels)).pow(2).sum((1, 2, 3))
+        ae_track = (self.recon_track(emb) - b["track_target"]).pow(2).sum(1)
+        reward = (self.reward(emb, a, next_emb).squeeze(1) - b["reward"]).pow(2)
+        slow = (next_emb - emb).pow(2).sum(1)
+        index = b["index"]
+        keep = torch.ones(BATCH, BATCH, dtype=torch.bool).triu_(1)
+        keep &= (index[:, None] - index[None, :]).abs() > 1
+        sq = (emb[:, None] - emb[None]).pow(2).sum(-1)
+        dist = torch.where(keep, sq, torch.ones_like(sq)).sqrt()
+        div = torch.where(keep, torch.exp(-dist), torch.zeros_like(dist)).sum() / keep.sum()
+        inv = F.cross_entropy(self.inverse(emb, next_emb), a)
+        fwd = (self.forward_dyn(emb, a) - next_emb).pow(2).sum(1)
+        return (
+            ae_pixels.mean()
+            + ae_track.mean()
+            + reward.mean()
+            + slow.mean()
+            + div
+            + inv
+            + fwd.mean()
+        )
+
+    def sim_loss(self, b):
+        emb, next_emb = self.both(b)
+        return self.td_error(emb, next_emb.detach(), b) + self.srl_terms(emb, next_emb, b)
+
+    def srl_phase_loss(self, b):
+        emb, next_emb = self.both(b)
+        qfix = (self.q(emb) - self.snapshot[b["snapshot_index"]]).pow(2).sum(1).mean()
+        return qfix + self.srl_terms(emb, next_emb, b)
+
+    def prepare(self, td):
+        from torchrl_srl.envs.normalisation import normalise_track
+
+        b = {
+            "obs": [td["pixels"], td["track"], td["car"]],
+            "next_obs": [td["next", "pixels"], td["next", "track"], td["next", "car"]],
+            "action": td["action"],
+            "reward": td["next", "reward"].squeeze(1),
+            "terminated": td["next", "terminated"].squeeze(1),
+            "index": td["index"],
+            "track_target": normalise_track(td["track"]),
+            "snapshot_index": torch.arange(BATCH),
+        }
+        with torch.no_grad():
+            self.snapshot = self.q(self.embed(self.encoders, b["obs"]))
+        return b
+
+    def step(self):
+        self.optim.step()
+        self.optim.zero_grad(set_to_none=True)
+        self.updates += 1
+        if self.updates % HARD_UPDATE == 0:
+            for target, online in zip(
+                [*self.target_encoders, self.target_q], [*self.encoders, self.q], strict=True
+            ):
+                target.load_state_dict(online.state_dict())
+
+
+def run_updates(impl, batch, n: int, stages: dict[str, float] | None = None) -> float:
+    """Mean seconds per update over n updates (each phase: forward, backward, step)."""
+    start = time.perf_counter()
+    for _ in range(n):
+        for phase in impl.phases:
+            t0 = time.perf_counter()
+            loss = phase(batch)
+            t1 = time.perf_counter()
+            loss.backward()
+            t2 = time.perf_counter()
+            impl.step()
+            t3 = time.perf_counter()
+            if stages is not None:
+                for name, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+                    stages[name] += dt
+    return (time.perf_counter() - start) / n
+
+
+def measure(method: str, compile_loss: bool, rounds: int, per_round: int):
+    torch.manual_seed(0)
+    base = make_srl_model()
+    impls = {
+        "torchrl": TorchRLImpl(copy.deepcopy(base), method, compile_loss),
+        "plain": PlainImpl(copy.deepcopy(base), method, compile_loss),
+    }
+    td = make_batch(BATCH)
+    batches = {name: impl.prepare(td.clone()) for name, impl in impls.items()}
+    warmup = 3 if compile_loss else 1
+    for name, impl in impls.items():
+        run_updates(impl, batches[name], warmup * per_round)
+    times = {name: [] for name in impls}
+    stages = {name: dict.fromkeys(STAGES, 0.0) for name in impls}
+    for _ in range(rounds):
+        for name, impl in impls.items():
+            times[name].append(run_updates(impl, batches[name], per_round, stages[name]))
+    medians = {name: statistics.median(t) for name, t in times.items()}
+    n = rounds * per_round
+    breakdown = {name: {k: v / n for k, v in s.items()} for name, s in stages.items()}
+    return medians, breakdown
+
+
+def snapshot_cost(experiences: int = 512) -> float:
+    model = make_srl_model()
+    qfix = QFixLoss(model.q_network)
+    td = make_batch(experiences)
+    qfix.snapshot_(td)
+    start = time.perf_counter()
+    qfix.snapshot_(td)
+    return (time.perf_counter() - start) / experiences
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--compile", choices=("off", "on", "both"), default="both")
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--per-round", type=int, default=20)
+    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    args = parser.parse_args()
+    compiles = {"off": [False], "on": [True], "both": [False, True]}[args.compile]
+    default_ratios = None
+    print(f"batch {BATCH}, modalities pixels+track+car, median of {args.rounds} rounds")
+    print(
+        f"{'threads':>7} {'compile':>7} {'method':>6} {'torchrl ms':>10} {'plain ms':>9} "
+        f"{'ratio':>6}   torchrl fwd/bwd/step ms | plain fwd/bwd/step ms"
+    )
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        for compile_loss in compiles:
+            ratios = {}
+            for method in args.methods:
+                medians, parts = measure(method, compile_loss, args.rounds, args.per_round)
+                ratio = medians["torchrl"] / medians["plain"]
+                ratios[method] = ratio
+                split = " | ".join(
+                    "/".join(f"{parts[n][s] * 1e3:.2f}" for s in STAGES) for n in medians
+                )
+                print(
+                    f"{threads:>7} {'on' if compile_loss else 'off':>7} {method:>6} "
+                    f"{medians['torchrl'] * 1e3:>10.2f} {medians['plain'] * 1e3:>9.2f} "
+                    f"{ratio:>6.2f}   {split}",
+                    flush=True,
+                )
+            if default_ratios is None:
+                default_ratios = ratios
+    torch.set_num_threads(args.threads[0])
+    print(
+        f"Q-fix snapshot: {snapshot_cost() * 1e3:.3f} ms per pre-drawn experience (once per phase)"
+    )
+    print(f"(last line: threads={args.threads[0]}, compile={'on' if compiles[0] else 'off'})")
+    print(" ".join(f"{m}/plain={r:.2f}" for m, r in default_ratios.items()))
+
+
+if __name__ == "__main__":
+    main()
