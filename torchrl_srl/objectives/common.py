@@ -19,7 +19,7 @@ import dataclasses
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
@@ -90,7 +90,7 @@ class SRLLossBase(LossModule):
         return value.detach() if self.probe else value
 
     def _run_head(self, head: TensorDictModuleBase, tensordict: TensorDictBase) -> torch.Tensor:
-        if isinstance(head, TensorDictModule):
+        if isinstance(head, TensorDictModule) and not isinstance(head, TensorDictSequential):
             return head.module(*(self._get(tensordict, k) for k in head.in_keys))
         inputs = tensordict.select(*head.in_keys, strict=True)
         return head(inputs.detach() if self.probe else inputs).get(head.out_keys[0])
