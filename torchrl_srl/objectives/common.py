@@ -3,8 +3,8 @@
 Every SRL term reads the embeddings that :class:`~torchrl_srl.modules.TransitionEncoder` wrote
 (``"embedding"``, ``("next", "embedding")``) and never runs the encoder itself. A head is a
 ``TensorDictModule``; the loss reads the head's ``in_keys`` from the tensordict and applies the
-head's network to them, without writing the prediction back (the input tensordict is not
-mutated). Keys the loss reads itself (targets, embeddings) are in its ``_AcceptedKeys`` and are
+head's network to them (the prediction is its last out_key), without writing it back (the input
+tensordict is not mutated). Keys the loss reads itself (targets, embeddings) are in its ``_AcceptedKeys`` and are
 renamed with ``set_keys``; a head's inputs are renamed where the head is built
 (``make_srl_model(embedding_key=..., action_key=...)``), as DQNLoss does for its value network.
 
@@ -93,7 +93,7 @@ class SRLLossBase(LossModule):
         if isinstance(head, TensorDictModule) and not isinstance(head, TensorDictSequential):
             return head.module(*(self._get(tensordict, k) for k in head.in_keys))
         inputs = tensordict.select(*head.in_keys, strict=True)
-        return head(inputs.detach() if self.probe else inputs).get(head.out_keys[0])
+        return head(inputs.detach() if self.probe else inputs).get(head.out_keys[-1])
 
     # -- output ----------------------------------------------------------------------------
     def _per_sample(self, tensordict: TensorDictBase) -> torch.Tensor:
