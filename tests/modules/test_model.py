@@ -52,10 +52,12 @@ def test_embedding_is_the_mean_of_the_present_modalities():
     torch.testing.assert_close(td["embedding"], expected)
     # The encoders see the normalised readings.
     torch.testing.assert_close(
-        encoders["track"](td["track"]), encoders["track"].net(normalise_track(td["track"]))
+        encoders["track"](td["track"]),
+        torch.nn.Sequential.forward(encoders["track"], normalise_track(td["track"])),
     )
     torch.testing.assert_close(
-        encoders["car"](td["car"]), encoders["car"].net(normalise_car(td["car"]))
+        encoders["car"](td["car"]),
+        torch.nn.Sequential.forward(encoders["car"], normalise_car(td["car"])),
     )
 
 
@@ -75,13 +77,13 @@ def test_transition_encoder_embeds_obs_and_next_obs_in_one_call_equal_to_separat
 
 def test_pixel_encoder_is_nature_dqn_without_final_fc_and_works_on_one_observation():
     encoder = PixelEncoder()
-    convs = [m for m in encoder.convs if isinstance(m, torch.nn.Conv2d)]
+    convs = [m for m in encoder if isinstance(m, torch.nn.Conv2d)]
     assert [(c.out_channels, c.kernel_size[0], c.stride[0]) for c in convs] == [
         (32, 8, 4),
         (64, 4, 2),
         (64, 3, 1),
     ]
-    assert encoder.linear.in_features == 64 * 4 * 4 and encoder.linear.out_features == 30
+    assert encoder[-1].in_features == 64 * 4 * 4 and encoder[-1].out_features == 30
     pixels = torch.randint(0, 256, (3, 3, 64, 64), dtype=torch.uint8)
     batched = encoder(pixels)
     single = encoder(pixels[1])
@@ -94,7 +96,7 @@ def test_affine_head_is_affine_in_the_concatenation_with_one_hot_actions():
     s = torch.randn(4, 3)
     a = torch.tensor([0, 5, 2, 2])
     one_hot = torch.nn.functional.one_hot(a, NUM_ACTIONS)
-    expected = torch.cat([s, one_hot.float()], -1) @ head.linear.weight.T + head.linear.bias
+    expected = torch.cat([s, one_hot.float()], -1) @ head.weight.T + head.bias
     for action in (a, a[:, None], one_hot, one_hot.bool()):
         torch.testing.assert_close(head(s, action), expected)
     with pytest.raises(ValueError, match="integer indices"):
@@ -112,23 +114,28 @@ def test_downsample_pixels_averages_2x2_blocks_of_the_normalised_image():
     assert target.sum().item() == pytest.approx(0.75)
 
 
-def test_reuse_embedding_reuses_only_with_live_parameters():
+def test_reuse_embedding_reuses_exactly_when_re_encoding_would_give_the_same():
     model = make_srl_model(("car",))
     reuse = model.q_network[0]
     assert isinstance(reuse, ReuseEmbedding)
     td = transitions(2, ("car",)).exclude("next")
-    marker = torch.full((2, 30), 7.0)
+    marker = torch.full((2, 30), 7.0, requires_grad=True)
     td["embedding"] = marker
-    assert torch.equal(reuse(td.clone())["embedding"], marker)
+    out = reuse(td.clone(False))["embedding"]
+    assert out is marker  # live parameters: reused with its gradient
     params = TensorDict.from_module(reuse.encoder, as_module=True)
-    with params.to_module(reuse.encoder):  # the live parameters swapped in: still reused
-        assert torch.equal(reuse(td.clone())["embedding"], marker)
-    # Detached or target copies, swapped in either way TorchRL losses do: re-encoded.
-    for swapped in (params.data, params.data.clone()):
-        for preserve in (True, False):
-            with swapped.to_module(reuse.encoder, preserve_module_state=preserve):
-                recomputed = reuse(td.clone())["embedding"]
-            assert not torch.equal(recomputed, marker)
+    with params.to_module(reuse.encoder):
+        assert reuse(td.clone(False))["embedding"] is marker
+    # Detached views of the live tensors, swapped in either way TorchRL losses do: reused detached.
+    for preserve in (True, False):
+        with params.data.to_module(reuse.encoder, preserve_module_state=preserve):
+            out = reuse(td.clone(False))["embedding"]
+        assert torch.equal(out, marker) and not out.requires_grad
+    # Other parameter values (a target copy): re-encoded.
+    for preserve in (True, False):
+        with params.data.clone().to_module(reuse.encoder, preserve_module_state=preserve):
+            out = reuse(td.clone(False))["embedding"]
+        assert not torch.equal(out, marker)
 
 
 def test_bad_model_inputs_give_clear_errors():

@@ -190,7 +190,7 @@ def test_srl_terms_attach_to_a_continuous_action_ddpg_loss_unchanged(transitions
         out = loss(td)
         optim.zero_grad()
         sum_losses(out).backward()
-        assert encoder.encoders["track"].net[0].weight.grad.abs().sum() > 0
+        assert encoder.encoders["track"][0].weight.grad.abs().sum() > 0
         optim.step()
         updater.step()
         first = first if first is not None else out["raw_autoencoding_track"].item()

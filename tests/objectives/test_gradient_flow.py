@@ -99,7 +99,10 @@ def test_dqn_in_srl_loss_is_double_dqn_with_target_encoder_and_target_q_head(tra
         for p in dqn.target_value_network_params.values(True, True):
             p.add_(0.05 * torch.randn_like(p))
     td = transitions(8)
+    calls = []
+    model.encoder.pixels.register_forward_hook(lambda *a: calls.append(1))
     loss = sim(td)["loss_rl"]
+    assert len(calls) == 2  # the transition encoder and the target encoder, nothing else
 
     target = MultimodalEncoder(model.encoder.modalities)  # loaded with the target parameters
     target_head = AffineHead([30], 6)
@@ -128,7 +131,7 @@ def test_qfix_trains_encoder_and_q_head_only_and_never_its_snapshot(transitions)
     assert "q_snapshot" in dict(qfix.named_buffers())
     assert not any("snapshot" in n or n.startswith("target_") for n, _ in qfix.named_parameters())
     with torch.no_grad():
-        model.q_head.module.linear.bias.add_(1.0)  # move away from the snapshot
+        model.q_head.module.bias.add_(1.0)  # move away from the snapshot
     td = experiences.copy()
     model.transition_encoder(td)
     qfix(td)["loss_qfix"].backward()

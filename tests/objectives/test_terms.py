@@ -28,8 +28,8 @@ def embeddings(root, following, **extra):
 def constant_head(in_features, out_shape, bias, one_hot_inputs=(), in_keys=(), out_key="y"):
     head = AffineHead(in_features, out_shape, one_hot_inputs=one_hot_inputs)
     with torch.no_grad():
-        head.linear.weight.zero_()
-        head.linear.bias.copy_(torch.as_tensor(bias, dtype=torch.float32).flatten())
+        head.weight.zero_()
+        head.bias.copy_(torch.as_tensor(bias, dtype=torch.float32).flatten())
     return TensorDictModule(head, in_keys=list(in_keys), out_keys=[out_key])
 
 
@@ -66,8 +66,8 @@ def test_diversity_gradient_is_finite_with_repeated_embeddings():
 def test_inverse_dynamics_is_the_cross_entropy_of_the_taken_action():
     head = AffineHead([2, 2], 3)
     with torch.no_grad():
-        head.linear.weight.copy_(torch.tensor([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 1]]))
-        head.linear.bias.zero_()
+        head.weight.copy_(torch.tensor([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 1]]))
+        head.bias.zero_()
     module = TensorDictModule(
         head, in_keys=["embedding", ("next", "embedding")], out_keys=["logits"]
     )

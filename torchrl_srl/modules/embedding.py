@@ -7,13 +7,13 @@
   transitions in **one** encoder call (root and next observations concatenated along the batch),
   so that every SRL loss reads both and none re-runs the encoder.
 - :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
-  precomputed ``"embedding"`` while it runs with the live parameters, and re-encodes from the
-  observations under any other parameter set. DQNLoss evaluates its value network three
-  times: online on s_t (reuse: the RL gradient reaches the encoder through the shared embedding),
-  with detached online parameters on s_t+1 (double-DQN action choice) and with the target
-  parameters on s_t+1. The last two always re-encode, so the TD target uses the target encoder
-  and never carries gradient through ``("next", "embedding")`` (the pitfall of feeding a
-  grad-carrying next embedding to DQN's value estimator).
+  precomputed embedding only where re-encoding would give the same value and gradient. DQNLoss
+  evaluates its value network three times: online on s_t (reused: the RL gradient reaches the
+  encoder through the shared embedding), with detached online parameters on s_t+1 (double-DQN
+  action choice: the next embedding is reused detached) and with the target parameters on s_t+1
+  (re-encoded with the target encoder). So the TD target uses the target encoder and never
+  carries gradient through ``("next", "embedding")`` (the pitfall of feeding a grad-carrying
+  next embedding to DQN's value estimator).
 """
 
 from __future__ import annotations
@@ -92,9 +92,17 @@ class MultimodalEncoder(TensorDictModuleBase):
         if stray:
             raise ValueError(f"obs_keys names modalities {sorted(stray)} not in {self.modalities}")
         self.embedding_dim = embedding_dim
-        self.encoders = nn.ModuleDict({m: _ENCODERS[m](embedding_dim) for m in self.modalities})
+        # Registered as direct children (not in a ModuleDict): a flatter module tree makes
+        # TorchRL's parameter swapping cheaper.
+        for m in self.modalities:
+            self.add_module(m, _ENCODERS[m](embedding_dim))
         self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
         self.out_keys = [out_key]
+
+    @property
+    def encoders(self) -> dict[str, nn.Module]:
+        """modality -> its encoder."""
+        return {m: getattr(self, m) for m in self.modalities}
 
     def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
         """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
@@ -109,7 +117,7 @@ class MultimodalEncoder(TensorDictModuleBase):
                 raise ValueError(
                     f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
                 )
-            encoded = self.encoders[modality](obs)
+            encoded = getattr(self, modality)(obs)
             total = encoded if total is None else total + encoded
         return total / len(self.modalities)
 
@@ -158,14 +166,18 @@ class TransitionEncoder(TensorDictModuleBase):
 
 
 class ReuseEmbedding(TensorDictModuleBase):
-    """Encoder stage that reuses a present ``out_key`` when running with the live parameters.
+    """Encoder stage that reuses a present ``out_key`` when that is what re-encoding would give.
 
-    "Live" means the encoder holds its own registered ``nn.Parameter`` objects, checked by
-    identity. Under any swapped-in parameter set (``TensorDictParams.to_module``: DQNLoss's
-    detached online copy and target parameters, other losses' target networks, whether or not
-    the swap wraps them as Parameters) the embedding is recomputed from the observations, so a
-    target network never reads an embedding made by the online encoder. Replacing the
-    encoder's parameter objects disables the reuse (correct, only slower).
+    Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
+
+    - its own registered ``nn.Parameter`` objects ("live"): the embedding is reused as is, so a
+      gradient reaches the encoder through it;
+    - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
+      ``.data`` copies other TorchRL losses use to block gradients): reused **detached**, which
+      equals re-encoding with detached parameters in value and in gradient (none). Not checked
+      under ``torch.compile`` (re-encodes instead);
+    - anything else (target networks, clones): re-encoded from the observations, so a target
+      network never reads an embedding made by the online encoder.
     """
 
     def __init__(self, encoder: MultimodalEncoder) -> None:
@@ -173,19 +185,38 @@ class ReuseEmbedding(TensorDictModuleBase):
         self.encoder = encoder
         self.in_keys = list(encoder.in_keys)
         self.out_keys = list(encoder.out_keys)
-        # One parameter, by module path and name, tells which parameter set is swapped in.
-        name, parameter = next(iter(encoder.named_parameters()))
-        self._probe_path, self._probe_name = name.rsplit(".", 1)
-        self._live_parameter = (parameter,)  # a tuple: not registered a second time
+        # (owner module, attribute, live parameter) per parameter; a tuple, so nothing is
+        # registered twice. Swaps replace the attributes of these same owner modules.
+        self._slots = tuple(
+            (module, name, parameter)
+            for module in encoder.modules()
+            for name, parameter in module.named_parameters(recurse=False)
+        )
 
-    def _live(self) -> bool:
-        owner = self.encoder.get_submodule(self._probe_path)
-        return getattr(owner, self._probe_name) is self._live_parameter[0]
+    def _parameter_set(self) -> str:
+        current = [getattr(module, name) for module, name, _ in self._slots]
+        if all(c is live for c, (_, _, live) in zip(current, self._slots, strict=True)):
+            return "live"
+        if not torch.compiler.is_compiling() and all(
+            _same_memory(c, live) for c, (_, _, live) in zip(current, self._slots, strict=True)
+        ):
+            return "detached"
+        return "other"
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if self.out_keys[0] in tensordict.keys(True) and self._live():
-            return tensordict
+        key = self.out_keys[0]
+        if key in tensordict.keys(True):
+            parameter_set = self._parameter_set()
+            if parameter_set == "live":
+                return tensordict
+            if parameter_set == "detached":
+                tensordict.set(key, tensordict.get(key).detach())
+                return tensordict
         return self.encoder(tensordict)
+
+
+def _same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:
+    return a.data_ptr() == b.data_ptr() and a.shape == b.shape and a.stride() == b.stride()
 
 
 def _next(key: NestedKey) -> tuple[str, ...]:

@@ -37,15 +37,15 @@ def _conv_out(size: int) -> int:
     return size
 
 
-class PixelEncoder(nn.Module):
+class PixelEncoder(nn.Sequential):
     """o^RGB (uint8, (*B, 3, 64, 64)) -> (*B, 30): Nature-DQN convs with GroupNorm, then linear.
 
     No final fully connected layer of the DQN stack (appendix); the single linear layer to the
-    embedding follows the flattened 64x4x4 feature map.
+    embedding follows the flattened 64x4x4 feature map. (The encoders subclass ``nn.Sequential``
+    rather than holding one: a flatter module tree makes TorchRL's parameter swapping cheaper.)
     """
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
-        super().__init__()
         layers: list[nn.Module] = []
         in_channels = IMAGE_CHANNELS
         for out_channels, kernel, stride in NATURE_CONVS:
@@ -55,22 +55,20 @@ class PixelEncoder(nn.Module):
                 nn.ReLU(),
             ]
             in_channels = out_channels
-        self.convs = nn.Sequential(*layers)
         side = _conv_out(IMAGE_SIZE)
-        self.linear = nn.Linear(in_channels * side * side, embedding_dim)
+        super().__init__(*layers, nn.Flatten(), nn.Linear(in_channels * side * side, embedding_dim))
 
     def forward(self, pixels: torch.Tensor) -> torch.Tensor:
         batch_shape = pixels.shape[:-3]
-        features = self.convs(normalise_pixels(pixels.reshape(-1, *pixels.shape[-3:])))
-        return self.linear(features.flatten(1)).reshape(*batch_shape, -1)
+        image = normalise_pixels(pixels.reshape(-1, *pixels.shape[-3:]))
+        return super().forward(image).reshape(*batch_shape, -1)
 
 
-class TrackEncoder(nn.Module):
+class TrackEncoder(nn.Sequential):
     """o^T (19 range finders, metres) -> 30: FC 50 - ReLU - FC 25 - ReLU - linear."""
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
-        super().__init__()
-        self.net = nn.Sequential(
+        super().__init__(
             nn.Linear(NUM_TRACK_SENSORS, 50),
             nn.ReLU(),
             nn.Linear(50, 25),
@@ -79,15 +77,14 @@ class TrackEncoder(nn.Module):
         )
 
     def forward(self, track: torch.Tensor) -> torch.Tensor:
-        return self.net(normalise_track(track))
+        return super().forward(normalise_track(track))
 
 
-class CarEncoder(nn.Module):
+class CarEncoder(nn.Sequential):
     """o^C (speed, 4 wheel spins) -> 30: FC 25 - ReLU - linear."""
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
-        super().__init__()
-        self.net = nn.Sequential(nn.Linear(CAR_DIM, 25), nn.ReLU(), nn.Linear(25, embedding_dim))
+        super().__init__(nn.Linear(CAR_DIM, 25), nn.ReLU(), nn.Linear(25, embedding_dim))
 
     def forward(self, car: torch.Tensor) -> torch.Tensor:
-        return self.net(normalise_car(car))
+        return super().forward(normalise_car(car))

@@ -31,8 +31,8 @@ NEXT_EMBEDDING_PREDICTION_KEY = "next_embedding_prediction"
 ACTION_LOGITS_KEY = "action_logits"
 
 
-class AffineHead(nn.Module):
-    """y = W [x_1; ...; x_k] + b, reshaped to ``out_shape``.
+class AffineHead(nn.Linear):
+    """y = W [x_1; ...; x_k] + b, reshaped to ``out_shape`` (an ``nn.Linear`` on the concatenation).
 
     Args:
         in_features: size of each input; for the inputs listed in ``one_hot_inputs`` the number
@@ -49,24 +49,24 @@ class AffineHead(nn.Module):
         *,
         one_hot_inputs: Sequence[int] = (),
     ) -> None:
-        super().__init__()
-        self.in_features = tuple(in_features)
-        self.out_shape = (out_shape,) if isinstance(out_shape, int) else tuple(out_shape)
-        self.one_hot_inputs = frozenset(one_hot_inputs)
+        out_shape = (out_shape,) if isinstance(out_shape, int) else tuple(out_shape)
         out = 1
-        for size in self.out_shape:
+        for size in out_shape:
             out *= size
-        self.linear = nn.Linear(sum(self.in_features), out)
+        super().__init__(sum(in_features), out)
+        self.input_sizes = tuple(in_features)
+        self.out_shape = out_shape
+        self.one_hot_inputs = frozenset(one_hot_inputs)
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        if len(inputs) != len(self.in_features):
-            raise ValueError(f"expected {len(self.in_features)} inputs, got {len(inputs)}")
+        if len(inputs) != len(self.input_sizes):
+            raise ValueError(f"expected {len(self.input_sizes)} inputs, got {len(inputs)}")
         ndim = inputs[0].dim()
         parts = [
             _one_hot(x, n, ndim) if i in self.one_hot_inputs else x
-            for i, (x, n) in enumerate(zip(inputs, self.in_features, strict=True))
+            for i, (x, n) in enumerate(zip(inputs, self.input_sizes, strict=True))
         ]
-        y = self.linear(torch.cat(parts, -1) if len(parts) > 1 else parts[0])
+        y = super().forward(torch.cat(parts, -1) if len(parts) > 1 else parts[0])
         return y.reshape(*y.shape[:-1], *self.out_shape)
 
 
