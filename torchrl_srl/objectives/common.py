@@ -32,8 +32,9 @@ def next_key(key: NestedKey) -> tuple[str, ...]:
 
 
 class SRLLossBase(LossModule):
-    """Base of the SRL terms. Subclasses set ``_AcceptedKeys``, ``default_keys``, ``out_keys``,
-    ``_head_names`` (attributes holding heads) and implement ``_per_sample(tensordict)``."""
+    """Base of the SRL terms and of Q-fix. Subclasses set ``_AcceptedKeys``, ``default_keys``,
+    ``out_keys``, ``_head_names`` (attributes holding heads) and implement
+    ``_per_sample(tensordict)``; ``_read_keys`` may be overridden to list what is read."""
 
     _head_names: tuple[str, ...] = ()
     #: ``_AcceptedKeys`` fields that are read with a ``("next", ...)`` prefix.

@@ -6,17 +6,16 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey
-from torchrl.objectives import LossModule
 
 from torchrl_srl.envs.constants import EMBEDDING_KEY
 from torchrl_srl.modules.heads import ACTION_VALUE_KEY
-from torchrl_srl.objectives.common import REDUCTIONS
+from torchrl_srl.objectives.common import SRLLossBase
 
 
-class QFixLoss(LossModule):
+class QFixLoss(SRLLossBase):
     """Keep the Q-values of pre-drawn experiences close to their values at the start of an SRL
     phase (eq. 11, used by the ``alt`` method, eq. 10).
 
@@ -60,36 +59,19 @@ class QFixLoss(LossModule):
         *,
         taken_action_only: bool = False,
         reduction: str = "mean",
-        use_prioritized_weights: str | bool = "auto",
     ) -> None:
-        super().__init__()
-        if reduction not in REDUCTIONS:
-            raise ValueError(f"reduction must be one of {REDUCTIONS}, got {reduction!r}")
+        super().__init__(reduction=reduction)
         self.q_network = q_network
         self.taken_action_only = taken_action_only
-        self.reduction = reduction
-        self.use_prioritized_weights = use_prioritized_weights
         self.register_buffer("q_snapshot", torch.zeros(0))
-        self._in_keys = None
 
-    def _set_in_keys(self) -> None:
+    def _read_keys(self) -> list[NestedKey]:
         keys = [
             self.tensor_keys.embedding,
             *self.q_network.in_keys,
             self.tensor_keys.snapshot_index,
         ]
-        if self.taken_action_only:
-            keys.append(self.tensor_keys.action)
-        self._in_keys = list(dict.fromkeys(keys))
-
-    @property
-    def in_keys(self):
-        if self._in_keys is None:
-            self._set_in_keys()
-        return self._in_keys
-
-    def _forward_value_estimator_keys(self, **kwargs) -> None:
-        self._set_in_keys()
+        return [*keys, self.tensor_keys.action] if self.taken_action_only else keys
 
     @torch.no_grad()
     def snapshot_(self, experiences: TensorDictBase) -> None:
@@ -110,7 +92,7 @@ class QFixLoss(LossModule):
             torch.arange(experiences.shape[0], device=self.q_snapshot.device),
         )
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+    def _per_sample(self, tensordict: TensorDictBase) -> torch.Tensor:
         if self.q_snapshot.numel() == 0:
             raise RuntimeError("QFixLoss has no snapshot: call snapshot_(experiences) first")
         index = tensordict.get(self.tensor_keys.snapshot_index, default=None)
@@ -122,13 +104,9 @@ class QFixLoss(LossModule):
         q_values = self.q_network(tensordict.copy()).get(self.tensor_keys.action_value)
         snapshot = self.q_snapshot[index]
         if self.taken_action_only:
-            action = tensordict.get(self.tensor_keys.action)
+            action = self._get(tensordict, self.tensor_keys.action)
             if action.shape == q_values.shape:  # one-hot
                 action = action.argmax(-1)
             action = action.reshape(*q_values.shape[:-1], 1).long()
             q_values, snapshot = q_values.gather(-1, action), snapshot.gather(-1, action)
-        per_sample = (q_values - snapshot).pow(2).sum(-1)
-        loss = self._reduce_loss(
-            per_sample, tensordict, weights=self._maybe_get_priority_weight(tensordict)
-        )
-        return TensorDict({self.out_keys[0]: loss}, batch_size=[])
+        return (q_values - snapshot).pow(2).sum(-1)
