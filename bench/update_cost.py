@@ -31,6 +31,7 @@ import torch
 import torch.nn.functional as F
 from torchrl.objectives import HardUpdate
 
+from torchrl_srl.envs.normalisation import normalise_track
 from torchrl_srl.envs.specs import make_observation_spec
 from torchrl_srl.modules import downsample_pixels, make_srl_model
 from torchrl_srl.modules.model import SRLModel
@@ -191,8 +192,6 @@ class PlainImpl:
         return qfix + self.srl_terms(emb, next_emb, b)
 
     def prepare(self, td):
-        from torchrl_srl.envs.normalisation import normalise_track
-
         b = {
             "obs": [td["pixels"], td["track"], td["car"]],
             "next_obs": [td["next", "pixels"], td["next", "track"], td["next", "car"]],
