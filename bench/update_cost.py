@@ -9,9 +9,9 @@ layers called on tensors, no tensordict, no parameter swapping) timed in the sam
        The Q-fix snapshot is taken once per SRL phase (hundreds of updates); its cost per
        experience is printed separately and not included.
 
-Each update is forward (loss), backward, Adam step (and the target update for DQN). Rounds of
-the implementations are interleaved and the median over rounds is reported, per torch thread
-count and with/without torch.compile of the loss function. The last line is the default
+Each update is forward (loss), backward, Adam step (and the target update for DQN). Short rounds
+of the two implementations alternate; the ratio is the median over rounds of torchrl/plain, per
+torch thread count and with/without torch.compile of the loss function. The last line is the default
 configuration (first --threads value, eager):
 
     rl/plain=R.RR sim/plain=S.SS alt/plain=A.AA
@@ -253,9 +253,12 @@ def measure(method: str, compile_loss: bool, rounds: int, per_round: int):
         for name, impl in impls.items():
             times[name].append(run_updates(impl, batches[name], per_round, stages[name]))
     medians = {name: statistics.median(t) for name, t in times.items()}
+    # Each round's ratio pairs two runs adjacent in time, which cancels slow drifts in the load
+    # of a shared machine better than a ratio of medians.
+    ratio = statistics.median(a / b for a, b in zip(times["torchrl"], times["plain"], strict=True))
     n = rounds * per_round
     breakdown = {name: {k: v / n for k, v in s.items()} for name, s in stages.items()}
-    return medians, breakdown
+    return medians, ratio, breakdown
 
 
 def snapshot_cost(experiences: int = 512) -> float:
@@ -272,13 +275,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--compile", choices=("off", "on", "both"), default="both")
-    parser.add_argument("--rounds", type=int, default=7)
-    parser.add_argument("--per-round", type=int, default=20)
+    parser.add_argument("--rounds", type=int, default=31)
+    parser.add_argument("--per-round", type=int, default=5)
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     args = parser.parse_args()
     compiles = {"off": [False], "on": [True], "both": [False, True]}[args.compile]
     default_ratios = None
-    print(f"batch {BATCH}, modalities pixels+track+car, median of {args.rounds} rounds")
+    print(
+        f"batch {BATCH}, pixels+track+car; ms: median over {args.rounds} interleaved rounds of "
+        f"{args.per_round} updates; ratio: median of the rounds' torchrl/plain"
+    )
     print(
         f"{'threads':>7} {'compile':>7} {'method':>6} {'torchrl ms':>10} {'plain ms':>9} "
         f"{'ratio':>6}   torchrl fwd/bwd/step ms | plain fwd/bwd/step ms"
@@ -288,8 +294,7 @@ def main() -> None:
         for compile_loss in compiles:
             ratios = {}
             for method in args.methods:
-                medians, parts = measure(method, compile_loss, args.rounds, args.per_round)
-                ratio = medians["torchrl"] / medians["plain"]
+                medians, ratio, parts = measure(method, compile_loss, args.rounds, args.per_round)
                 ratios[method] = ratio
                 split = " | ".join(
                     "/".join(f"{parts[n][s] * 1e3:.2f}" for s in STAGES) for n in medians
