@@ -125,3 +125,13 @@ def test_autoencoding_pixels_reconstructs_the_downsampled_image():
     td = embeddings([[0.0, 0.0]], [[0.0, 0.0]], pixels=pixels)
     loss = AutoEncodingLoss(head, modality="pixels")(td)["loss_autoencoding"]
     assert loss.item() == pytest.approx(3 * 32 * 32 * 0.25)
+
+
+def test_terms_apply_prioritized_replay_weights_and_collector_masks():
+    td = embeddings([[0.0, 0.0], [1.0, 1.0]], [[1.0, 0.0], [1.0, 3.0]])
+    td["priority_weight"] = torch.tensor([3.0, 1.0])
+    # TorchRL's weighted mean: sum(w * l) / sum(w) = (3 * 1 + 1 * 4) / 4
+    assert SlownessLoss()(td)["loss_slowness"].item() == pytest.approx(7 / 4)
+    td = td.exclude("priority_weight")
+    td["collector", "mask"] = torch.tensor([False, True])
+    assert SlownessLoss()(td)["loss_slowness"].item() == pytest.approx(4.0)
