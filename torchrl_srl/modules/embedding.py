@@ -1,0 +1,223 @@
+"""The shared state embedding s(o) and the modules that write it into tensordicts.
+
+- :class:`MultimodalEncoder` reads any non-empty subset of ``pixels``, ``track``, ``car`` and writes
+  ``"embedding"``: the mean of the per-modality encodings (appendix: "averaging over the different
+  modalities"). It is the encoder of the acting policy.
+- :class:`TransitionEncoder` writes ``"embedding"`` and ``("next", "embedding")`` for a batch of
+  transitions in **one** encoder call (root and next observations concatenated along the batch),
+  so that every SRL loss reads both and none re-runs the encoder.
+- :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
+  precomputed embedding only where re-encoding would give the same value and gradient. DQNLoss
+  evaluates its value network three times: online on s_t (reused: the RL gradient reaches the
+  encoder through the shared embedding), with detached online parameters on s_t+1 (double-DQN
+  action choice: the next embedding is reused detached) and with the target parameters on s_t+1
+  (re-encoded with the target encoder). So the TD target uses the target encoder and never
+  carries gradient through ``("next", "embedding")`` (the pitfall of feeding a grad-carrying
+  next embedding to DQN's value estimator).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+from torch import nn
+
+from torchrl_srl.envs.constants import (
+    CAR_DIM,
+    CAR_KEY,
+    EMBEDDING_KEY,
+    IMAGE_CHANNELS,
+    IMAGE_SIZE,
+    NUM_TRACK_SENSORS,
+    OBSERVATION_KEYS,
+    PIXELS_KEY,
+    TRACK_KEY,
+)
+from torchrl_srl.modules.encoders import EMBEDDING_DIM, CarEncoder, PixelEncoder, TrackEncoder
+
+_ENCODERS: dict[str, type[nn.Module]] = {
+    PIXELS_KEY: PixelEncoder,
+    TRACK_KEY: TrackEncoder,
+    CAR_KEY: CarEncoder,
+}
+#: Trailing (feature) shape each modality's encoder expects.
+FEATURE_SHAPES: dict[str, tuple[int, ...]] = {
+    PIXELS_KEY: (IMAGE_CHANNELS, IMAGE_SIZE, IMAGE_SIZE),
+    TRACK_KEY: (NUM_TRACK_SENSORS,),
+    CAR_KEY: (CAR_DIM,),
+}
+
+
+def validate_modalities(modalities: Sequence[str]) -> tuple[str, ...]:
+    """Return ``modalities`` as a tuple in the canonical order, or raise naming the bad value."""
+    if isinstance(modalities, str):
+        modalities = (modalities,)
+    modalities = tuple(modalities)
+    unknown = [m for m in modalities if m not in _ENCODERS]
+    if unknown:
+        raise ValueError(f"unknown modalities {unknown}: expected a subset of {OBSERVATION_KEYS}")
+    if len(set(modalities)) != len(modalities):
+        raise ValueError(f"modalities {modalities} list a modality twice")
+    if not modalities:
+        raise ValueError(f"at least one modality is needed, a subset of {OBSERVATION_KEYS}")
+    return tuple(m for m in OBSERVATION_KEYS if m in modalities)
+
+
+class MultimodalEncoder(TensorDictModuleBase):
+    """s(o) = mean over the present modalities m of encoder_m(o^m), written under ``out_key``.
+
+    Args:
+        modalities: any non-empty subset of ``("pixels", "track", "car")``.
+        embedding_dim: size of the shared embedding (30 in the paper).
+        obs_keys: optional mapping modality -> tensordict key (defaults to the modality name).
+        out_key: where the embedding is written.
+    """
+
+    def __init__(
+        self,
+        modalities: Sequence[str] = OBSERVATION_KEYS,
+        *,
+        embedding_dim: int = EMBEDDING_DIM,
+        obs_keys: Mapping[str, NestedKey] | None = None,
+        out_key: NestedKey = EMBEDDING_KEY,
+    ) -> None:
+        super().__init__()
+        self.modalities = validate_modalities(modalities)
+        obs_keys = dict(obs_keys or {})
+        stray = set(obs_keys) - set(self.modalities)
+        if stray:
+            raise ValueError(f"obs_keys names modalities {sorted(stray)} not in {self.modalities}")
+        self.embedding_dim = embedding_dim
+        # Registered as direct children (not in a ModuleDict): a flatter module tree makes
+        # TorchRL's parameter swapping cheaper.
+        for m in self.modalities:
+            self.add_module(m, _ENCODERS[m](embedding_dim))
+        self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
+        self.out_keys = [out_key]
+
+    @property
+    def encoders(self) -> dict[str, nn.Module]:
+        """modality -> its encoder."""
+        return {m: getattr(self, m) for m in self.modalities}
+
+    def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
+        """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
+        total = None
+        for modality, key, obs in zip(self.modalities, self.in_keys, observations, strict=True):
+            shape = FEATURE_SHAPES[modality]
+            if tuple(obs.shape[-len(shape) :]) != shape:
+                raise ValueError(
+                    f"{key!r} must have trailing shape {shape} ({modality}), got {tuple(obs.shape)}"
+                )
+            if modality == PIXELS_KEY and obs.dtype != torch.uint8:
+                raise ValueError(
+                    f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
+                )
+            encoded = getattr(self, modality)(obs)
+            total = encoded if total is None else total + encoded
+        return total / len(self.modalities)
+
+    def read(self, tensordict: TensorDictBase, prefix: tuple[str, ...] = ()) -> list[torch.Tensor]:
+        """The observation tensors under ``prefix`` (e.g. ``("next",)``), with a clear KeyError."""
+        out = []
+        for key in self.in_keys:
+            full = (*prefix, *((key,) if isinstance(key, str) else key))
+            value = tensordict.get(full, default=None)
+            if value is None:
+                raise KeyError(
+                    f"{type(self).__name__} needs {full!r} (modalities {self.modalities}); "
+                    f"the tensordict has {sorted(map(str, tensordict.keys(True, True)))}"
+                )
+            out.append(value)
+        return out
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.embed(self.read(tensordict)))
+        return tensordict
+
+
+class TransitionEncoder(TensorDictModuleBase):
+    """Writes ``out_key`` and ``("next", out_key)`` with one batched call of ``encoder``.
+
+    Root and next observations are concatenated along the first batch dimension, embedded once,
+    and split again. Gradients flow into the encoder from both halves; losses that must not
+    send gradient through the next embedding detach it themselves.
+    """
+
+    def __init__(self, encoder: MultimodalEncoder) -> None:
+        super().__init__()
+        self.encoder = encoder
+        out_key = encoder.out_keys[0]
+        self.in_keys = [*encoder.in_keys, *[_next(k) for k in encoder.in_keys]]
+        self.out_keys = [out_key, _next(out_key)]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        root = self.encoder.read(tensordict)
+        following = self.encoder.read(tensordict, ("next",))
+        n = root[0].shape[0]
+        both = self.encoder.embed([torch.cat(pair) for pair in zip(root, following, strict=True)])
+        tensordict.set(self.out_keys[0], both[:n])
+        tensordict.set(self.out_keys[1], both[n:])
+        return tensordict
+
+
+class ReuseEmbedding(TensorDictModuleBase):
+    """Encoder stage that reuses a present ``out_key`` when that is what re-encoding would give.
+
+    Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
+
+    - its own registered ``nn.Parameter`` objects ("live"): the embedding is reused as is, so a
+      gradient reaches the encoder through it;
+    - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
+      ``.data`` copies other TorchRL losses use to block gradients): reused **detached**, which
+      equals re-encoding with detached parameters in value and in gradient (none). Not checked
+      under ``torch.compile`` (re-encodes instead);
+    - anything else (target networks, clones): re-encoded from the observations, so a target
+      network never reads an embedding made by the online encoder.
+    """
+
+    def __init__(self, encoder: MultimodalEncoder) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.in_keys = list(encoder.in_keys)
+        self.out_keys = list(encoder.out_keys)
+        # (owner module, attribute, live parameter) per parameter; a tuple, so nothing is
+        # registered twice. Swaps replace the attributes of these same owner modules.
+        self._slots = tuple(
+            (module, name, parameter)
+            for module in encoder.modules()
+            for name, parameter in module.named_parameters(recurse=False)
+        )
+
+    def _parameter_set(self) -> str:
+        current = [getattr(module, name) for module, name, _ in self._slots]
+        if all(c is live for c, (_, _, live) in zip(current, self._slots, strict=True)):
+            return "live"
+        if not torch.compiler.is_compiling() and all(
+            _same_memory(c, live) for c, (_, _, live) in zip(current, self._slots, strict=True)
+        ):
+            return "detached"
+        return "other"
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        key = self.out_keys[0]
+        if key in tensordict.keys(True):
+            parameter_set = self._parameter_set()
+            if parameter_set == "live":
+                return tensordict
+            if parameter_set == "detached":
+                tensordict.set(key, tensordict.get(key).detach())
+                return tensordict
+        return self.encoder(tensordict)
+
+
+def _same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:
+    return a.data_ptr() == b.data_ptr() and a.shape == b.shape and a.stride() == b.stride()
+
+
+def _next(key: NestedKey) -> tuple[str, ...]:
+    return ("next", *((key,) if isinstance(key, str) else key))
