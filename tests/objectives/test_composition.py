@@ -114,7 +114,7 @@ def test_set_keys_renames_work_end_to_end(transitions):
         assert out[f"raw_{name}"].item() == pytest.approx(value, rel=1e-5), name
 
 
-def test_calibration_equalises_embedding_gradient_norms_and_prints_them(transitions, capsys):
+def test_calibration_matches_srl_gradient_norms_to_the_rl_term_and_prints_them(transitions, capsys):
     torch.manual_seed(0)
     model = make_srl_model()
     dqn, _ = dqn_for(model)
@@ -129,7 +129,8 @@ def test_calibration_equalises_embedding_gradient_norms_and_prints_them(transiti
     assert coefs["diversity"] == 1.0  # probe-only: left alone
     norms = embedding_gradient_norms(loss, batches)
     weighted = [coefs[n] * norms[n] for n in names]
-    assert max(weighted) / min(weighted) == pytest.approx(1.0, rel=1e-4)
+    # Each weighted SRL term matches the RL term, so c_SRL = 0.5 makes them half of it (§V).
+    assert weighted == pytest.approx([norms["rl"]] * len(names), rel=1e-4)
     assert coefs["autoencoding_pixels"] < coefs["slowness"]  # 3072 squared errors vs 30
     assert loss.coefs() == pytest.approx(coefs)
 

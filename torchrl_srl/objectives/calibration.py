@@ -5,9 +5,11 @@ to the embedding vector are of the same order of magnitude during the early stag
 
 :func:`calibrate_coefficients` measures, for each representation-shaping SRL term, the 2-norm of
 d L_i / d (embedding, next embedding) over the batch, averaged over a few early batches, and sets
-c_i = reference / norm_i, where the reference is the median of those norms (so the weighted
-terms all have the median's gradient norm and c_SRL alone trades them off against the RL term).
-It prints the measured norms, the RL term's norm for comparison, and the chosen c_i.
+c_i = reference / norm_i. The reference is the RL term's norm when the loss has an RL term:
+every weighted SRL term then has the RL term's gradient norm, so that c_SRL = 0.5 makes "the
+2-norms of the gradients of the SRL terms [...] about half that of the reinforcement learning
+term" (§V). Without an RL term (pre-training on SRL alone) it is the median of the SRL norms.
+It prints the measured norms and the chosen c_i.
 """
 
 from __future__ import annotations
@@ -57,7 +59,8 @@ def calibrate_coefficients(
     apply: bool = True,
     printer: Callable[[str], None] | None = print,
 ) -> dict[str, float]:
-    """Choose c_i so that every SRL term's embedding-gradient norm equals their median.
+    """Choose c_i so that every SRL term's embedding-gradient norm equals the RL term's (or their
+    median without an RL term).
 
     Returns the chosen c_i (probe-only terms keep their current value) and, with ``apply``,
     writes them into ``loss``. ``printer`` receives one line per term (``None``: silent).
@@ -72,7 +75,7 @@ def calibrate_coefficients(
         )
     chosen = loss.coefs()
     if srl:
-        reference = statistics.median(srl.values())
+        reference = norms["rl"] if norms.get("rl") else statistics.median(srl.values())
         chosen.update({name: reference / norm for name, norm in srl.items()})
     if apply:
         loss.set_coefs(**chosen)
