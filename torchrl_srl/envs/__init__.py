@@ -6,11 +6,13 @@ The shared core: :mod:`.constants` (shapes, keys, timing), :mod:`.actions` (the 
 """
 
 from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, decode_action, validate_action
+from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.envs.rules import TerminationRules, reward
 
 __all__ = [
     "ACTION_TABLE",
     "NUM_ACTIONS",
+    "ProceduralRacingEnv",
     "TerminationRules",
     "decode_action",
     "reward",

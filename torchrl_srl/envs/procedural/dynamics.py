@@ -1,0 +1,182 @@
+"""Car dynamics: a bicycle model with understeer, grip limits, engine and brakes, batched over cars.
+
+The model (all per car, integrated with explicit Euler steps of ``ROBOT_PERIOD_S``):
+
+- Longitudinal: the throttle gives a drive force limited by the engine (``max_drive_force_n``, and
+  ``power_w / v`` at speed) and by the rear tyres' grip; the brakes a force limited by the grip of
+  all four tyres; aerodynamic drag ``drag_n_per_mps2 * v^2``, rolling resistance, and off the road
+  an extra resistance proportional to speed (grass/gravel), so the car is much slower there. There
+  is no reverse: brakes and resistance stop the car at v = 0.
+- Lateral: the kinematic bicycle yaw rate ``v tan(delta) / L`` reduced by the understeer factor
+  ``1 / (1 + (v / understeer_speed_mps)^2)`` and capped where the lateral acceleration ``v r``
+  would exceed the grip left over by the longitudinal force (friction circle). The yaw rate follows
+  that target with a first-order lag; when the driver asks for more than the tyres give, the car
+  runs wide and scrubs speed. Grip is ``grip_road`` on the road and ``grip_off_road`` beyond it.
+- Wheels: each wheel's rotational speed follows its ground speed (v plus or minus the yaw rate
+  times half the track width), the rear (driven) wheels spin up under throttle, more so when the
+  requested drive force exceeds their grip, and wheels lock under braking harder than the grip.
+
+Deterministic: no noise anywhere; the env's seed only draws start states.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import torch
+
+GRAVITY_MPS2 = 9.81
+
+
+@dataclass(frozen=True)
+class CarParams:
+    """Physical parameters (roughly TORCS's car1-trb1: 1150 kg, 21 degree steer lock)."""
+
+    mass_kg: float = 1150.0
+    wheelbase_m: float = 2.6
+    track_width_m: float = 1.6
+    wheel_radius_m: float = 0.33
+    max_steer_rad: float = 0.366
+    power_w: float = 220e3
+    max_drive_force_n: float = 9e3
+    max_brake_force_n: float = 16e3
+    drag_n_per_mps2: float = 0.38
+    rolling_resistance_n: float = 150.0
+    off_road_resistance_n_per_mps: float = 150.0
+    grip_road: float = 1.4
+    grip_off_road: float = 0.6
+    rear_weight_fraction: float = 0.55
+    understeer_speed_mps: float = 25.0
+    yaw_time_constant_s: float = 0.08
+    wheel_time_constant_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"CarParams.{f.name} must be a positive number, got {value!r}")
+        if self.rear_weight_fraction >= 1:
+            raise ValueError(
+                f"CarParams.rear_weight_fraction must be in (0, 1), got {self.rear_weight_fraction}"
+            )
+
+
+@dataclass
+class CarState:
+    """Per-car state, each a float64 tensor of shape (B,) (``wheel_spin_radps``: (B, 4))."""
+
+    x: torch.Tensor
+    y: torch.Tensor
+    heading: torch.Tensor
+    speed_mps: torch.Tensor
+    yaw_rate: torch.Tensor
+    wheel_spin_radps: torch.Tensor  # FR, FL, RR, RL
+
+    def where(self, mask: torch.Tensor, other: CarState) -> CarState:
+        """``other`` where ``mask`` (B,) is True, self elsewhere."""
+        return CarState(
+            *(
+                torch.where(mask.view(-1, *([1] * (a.dim() - 1))), b, a)
+                for a, b in zip(self.tensors(), other.tensors(), strict=True)
+            )
+        )
+
+    def tensors(self) -> tuple[torch.Tensor, ...]:
+        return (self.x, self.y, self.heading, self.speed_mps, self.yaw_rate, self.wheel_spin_radps)
+
+    @staticmethod
+    def at_rest(x, y, heading, speed_mps, params: CarParams) -> CarState:
+        """Cars at a pose, rolling straight at ``speed_mps`` with free-rolling wheels."""
+        spin = (speed_mps / params.wheel_radius_m).unsqueeze(-1).expand(-1, 4).clone()
+        return CarState(x, y, heading, speed_mps, torch.zeros_like(x), spin)
+
+
+def step(
+    state: CarState,
+    steer: torch.Tensor,
+    accel_brake: torch.Tensor,
+    on_road: torch.Tensor,
+    params: CarParams,
+    dt_s: float,
+    substeps: int,
+) -> CarState:
+    """Advance all cars by ``substeps`` Euler steps of ``dt_s`` with constant controls.
+
+    ``steer`` in [-1, 1] (positive left), ``accel_brake`` in [-1, 1] (positive throttle, negative
+    brake), ``on_road`` bool (B,): the surface under each car, held for the whole step.
+    """
+    p = params
+    x, y, heading, v, r = state.x, state.y, state.heading, state.speed_mps, state.yaw_rate
+    dtype = x.dtype
+    throttle = accel_brake.to(dtype).clamp(min=0.0)
+    brake = (-accel_brake.to(dtype)).clamp(min=0.0)
+    grip_accel = torch.where(on_road, p.grip_road, p.grip_off_road).to(dtype) * GRAVITY_MPS2
+    # Everything that does not depend on the speed is hoisted out of the substep loop.
+    drive_grip_n = grip_accel * (p.mass_kg * p.rear_weight_fraction)
+    brake_request_n = brake * p.max_brake_force_n
+    brake_n = torch.minimum(brake_request_n, grip_accel * p.mass_kg)
+    off_road_coef = torch.where(on_road, 0.0, p.off_road_resistance_n_per_mps).to(dtype)
+    tan_delta = torch.tan(steer.to(dtype) * p.max_steer_rad)
+    yaw_gain = dt_s / p.yaw_time_constant_s
+    inv_mass = 1.0 / p.mass_kg
+    for _ in range(substeps):
+        v_safe = v.clamp(min=1.0)
+        drive_request_n = throttle * torch.clamp(p.power_w / v_safe, max=p.max_drive_force_n)
+        drive_n = torch.minimum(drive_request_n, drive_grip_n)
+        resist_n = p.drag_n_per_mps2 * v * v + p.rolling_resistance_n + off_road_coef * v
+        accel = (drive_n - brake_n - resist_n) * inv_mass
+        # Friction circle: what the longitudinal force leaves for cornering (at least 30%).
+        lateral_grip = torch.sqrt(
+            torch.clamp(grip_accel * grip_accel - accel * accel, min=0.09 * grip_accel**2)
+        )
+        yaw_request = v * tan_delta / (p.wheelbase_m * (1.0 + (v / p.understeer_speed_mps) ** 2))
+        yaw_limit = lateral_grip / v_safe
+        yaw_target = torch.maximum(torch.minimum(yaw_request, yaw_limit), -yaw_limit)
+        r = r + (yaw_target - r) * yaw_gain
+        # Sliding (asking more than the tyres give) scrubs speed.
+        scrub = torch.clamp((yaw_request.abs() - yaw_limit) * v * 0.1, min=0.0, max=3.0)
+        v = torch.clamp(v + (accel - scrub) * dt_s, min=0.0)
+        heading = heading + r * dt_s
+        x = x + v * torch.cos(heading) * dt_s
+        y = y + v * torch.sin(heading) * dt_s
+    heading = torch.remainder(heading + math.pi, 2 * math.pi) - math.pi
+    wheels = _wheel_spin(
+        state.wheel_spin_radps,
+        v,
+        r,
+        throttle,
+        drive_request_n,
+        drive_grip_n,
+        brake_request_n,
+        grip_accel,
+        p,
+        dt_s * substeps,
+    )
+    return CarState(x, y, heading, v, r, wheels)
+
+
+def _wheel_spin(
+    spin,
+    v,
+    r,
+    throttle,
+    drive_request_n,
+    drive_grip_n,
+    brake_request_n,
+    grip_accel,
+    p: CarParams,
+    duration_s: float,
+) -> torch.Tensor:
+    """Wheel rotational speeds after ``duration_s``, relaxing towards their slip-adjusted targets."""
+    half_track = 0.5 * p.track_width_m * r
+    # Ground speed under the right and left wheels (the outside of a left turn is the right side).
+    ground = torch.stack([v + half_track, v - half_track, v + half_track, v - half_track], -1)
+    spin_up = 0.05 * v * throttle + 15.0 * torch.clamp(
+        drive_request_n / drive_grip_n - 1.0, 0.0, 1.0
+    )
+    lock = torch.clamp(brake_request_n / (grip_accel * p.mass_kg) - 0.7, 0.0, 0.3) / 0.3
+    slip = torch.stack([-lock * v, -lock * v, spin_up - lock * v, spin_up - lock * v], -1)
+    target = torch.clamp(ground + slip, min=0.0) / p.wheel_radius_m
+    keep = math.exp(-duration_s / p.wheel_time_constant_s)
+    return target + (spin - target) * keep

@@ -1,0 +1,271 @@
+"""The procedural racing stand-in as a batched TorchRL ``EnvBase``.
+
+It composes the parts: :mod:`.track` (geometry), :mod:`.dynamics` (the car), :mod:`.sensors` (range
+finders), :mod:`.camera` (pixels), and the shared core (:mod:`torchrl_srl.envs.rules` for reward eq.
+12 and termination, :mod:`torchrl_srl.envs.actions` for the six actions, :mod:`torchrl_srl.envs.specs`
+for the interface TorcsEnv shares).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.envs import EnvBase
+
+from torchrl_srl.envs.actions import decode_action, validate_action
+from torchrl_srl.envs.constants import (
+    CAR_KEY,
+    CURVATURE_LOOKAHEAD_M,
+    DEFAULT_FRAME_SKIP,
+    PIXELS_KEY,
+    ROBOT_PERIOD_S,
+    STATE_KEY,
+    TRACK_KEY,
+)
+from torchrl_srl.envs.procedural import dynamics
+from torchrl_srl.envs.procedural.camera import Camera
+from torchrl_srl.envs.procedural.dynamics import CarParams, CarState
+from torchrl_srl.envs.procedural.sensors import RangeFinders
+from torchrl_srl.envs.procedural.track import Track, TrackLayout, make_track
+from torchrl_srl.envs.rules import TerminationRules, reward
+from torchrl_srl.envs.specs import (
+    make_action_spec,
+    make_done_spec,
+    make_observation_spec,
+    make_reward_spec,
+)
+
+
+class ProceduralRacingEnv(EnvBase):
+    """B cars racing (independently, no collisions) on one track, with the paper's three sensors.
+
+    Args:
+        track: a name from :data:`~torchrl_srl.envs.procedural.track.TRACK_NAMES` (``track1`` ..
+            ``track4``, ``pretrain``), ``"torcs:<name>"`` for a layout read from Debian's
+            torcs-data, a path to a TORCS track ``.xml``, or a ``TrackLayout``/``Track``.
+        batch_size: number of cars B (an int or ``(B,)``).
+        pixels: render the camera (``pixels`` key); off is faster.
+        device: where all state and outputs live (CPU or CUDA).
+        frame_skip: robot periods (0.02 s, as in TORCS) per env step; one action holds for
+            ``frame_skip * 0.02`` s. Default :data:`~torchrl_srl.envs.constants.DEFAULT_FRAME_SKIP`.
+        rules: termination thresholds and the step limit (:class:`TerminationRules`).
+        car: car parameters (:class:`~torchrl_srl.envs.procedural.dynamics.CarParams`).
+        random_start: start each episode at a uniformly drawn distance along the lap instead of
+            on the start line (more varied data, e.g. for pre-training).
+        start_noise: draw the start's lateral offset (up to 10% of the half width) and heading
+            (up to 3 degrees) from the env's seed; ``False`` starts exactly on the centre line.
+
+    Observations (every key in :mod:`torchrl_srl.envs.constants`): ``pixels`` uint8 (B, 3, 64, 64);
+    ``track`` float32 (B, 19), metres to the road edge along beams at -90..90 degrees (positive
+    left), 200 m range, all -1 off the road; ``car`` float32 (B, 5): speed (m/s) and the spin of
+    the four wheels (rad/s, FR FL RR RL). How these are scaled for the network is stated once, in
+    :mod:`torchrl_srl.envs.normalisation`. Ground truth under ``("state", ...)``: d_c
+    (``track_pos``, +-1 at the edges, positive left), alpha (``angle``, car heading minus track
+    heading), speed, distance from the start line, curvature (1/m, positive left) 0/50/100 m ahead.
+
+    Action: ``Categorical(6)`` into :data:`torchrl_srl.envs.actions.ACTION_TABLE`. Reward: eq. (12)
+    after the step. ``terminated``: wrong way (cos alpha < 0), stopped after the grace period, or
+    lap complete (driven one lap length along the track since the episode began); ``truncated``:
+    the step limit. Partial resets through ``"_reset"`` re-draw only the cars being reset.
+    """
+
+    # frame_skip is implemented here (the dynamics integrate frame_skip robot periods per step);
+    # without this flag EnvBase's metaclass would wrap the env in a FrameSkipTransform that
+    # repeats every step frame_skip times.
+    _has_frame_skip = True
+
+    def __init__(
+        self,
+        track: str | TrackLayout | Track = "track1",
+        *,
+        batch_size: int | Sequence[int] = 1,
+        pixels: bool = True,
+        device: torch.device | str | None = None,
+        frame_skip: int = DEFAULT_FRAME_SKIP,
+        rules: TerminationRules | None = None,
+        car: CarParams | None = None,
+        random_start: bool = False,
+        start_noise: bool = True,
+    ) -> None:
+        batch = _batch_size(batch_size)
+        if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
+            raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
+        super().__init__(device=torch.device(device or "cpu"), batch_size=batch)
+        self.track = make_track(track, self.device)
+        self.pixels = bool(pixels)
+        self.frame_skip = frame_skip
+        self.dt_s = ROBOT_PERIOD_S * frame_skip
+        self.rules = rules if rules is not None else TerminationRules()
+        self.car_params = car if car is not None else CarParams()
+        self.random_start = random_start
+        self.start_noise = start_noise
+        self.range_finders = RangeFinders(self.track)
+        self.camera = Camera(self.track) if self.pixels else None
+        n = batch[0]
+        dev = self.device
+        self._n = n
+        self._lookahead_steps = torch.tensor(
+            [round(m / self.track.spacing_m) for m in CURVATURE_LOOKAHEAD_M], device=dev
+        )
+        self._generator = torch.Generator(device=dev)
+        self._generator.manual_seed(int(torch.randint(0, 2**62, ()).item()))
+        zeros = torch.zeros(n, dtype=torch.float64, device=dev)
+        self._car = CarState.at_rest(zeros, zeros, zeros, zeros, self.car_params)
+        self._index = torch.zeros(n, dtype=torch.long, device=dev)
+        self._s = zeros.clone()
+        self._progress = zeros.clone()
+        self._elapsed = zeros.clone()
+        self._steps = torch.zeros(n, dtype=torch.long, device=dev)
+        self._on_road = torch.ones(n, dtype=torch.bool, device=dev)
+        self._angle = zeros.clone()
+        self.observation_spec = make_observation_spec(batch, pixels=self.pixels, device=dev)
+        self.action_spec = make_action_spec(batch, device=dev)
+        self.reward_spec = make_reward_spec(batch, device=dev)
+        self.done_spec = make_done_spec(batch, device=dev)
+
+    # EnvBase --------------------------------------------------------------------------------------
+    def _set_seed(self, seed: int | None) -> None:
+        if seed is None:
+            seed = int(torch.randint(0, 2**62, ()).item())
+        self._generator.manual_seed(int(seed))
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(self._n)
+        n, dev, g = self._n, self.device, self._generator
+        length = self.track.length_m
+        draws = torch.rand(3, n, generator=g, device=dev, dtype=torch.float64)
+        s = (
+            draws[0] * length
+            if self.random_start
+            else torch.zeros(n, dtype=torch.float64, device=dev)
+        )
+        noise = 1.0 if self.start_noise else 0.0
+        track_pos = noise * 0.1 * (2 * draws[1] - 1)
+        angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
+        self._place(s, track_pos, angle, torch.zeros_like(s), mask)
+        return self._observe(with_reward=False)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = validate_action(tensordict.get("action"), self.batch_size)
+        steer, accel_brake = decode_action(action)
+        on_road = self._on_road
+        self._car = dynamics.step(
+            self._car,
+            steer,
+            accel_brake,
+            on_road,
+            self.car_params,
+            ROBOT_PERIOD_S,
+            self.frame_skip,
+        )
+        s_before = self._s
+        out = self._observe(with_reward=True)
+        length = self.track.length_m
+        self._progress = self._progress + (
+            torch.remainder(self._s - s_before + length / 2, length) - length / 2
+        )
+        self._elapsed = self._elapsed + self.dt_s
+        self._steps = self._steps + 1
+        terminated = self.rules.terminated(
+            self._angle, self._car.speed_mps, self._elapsed, self._progress >= length
+        )
+        truncated = self.rules.truncated(self._steps)
+        out.set("terminated", terminated.unsqueeze(-1))
+        out.set("truncated", truncated.unsqueeze(-1))
+        out.set("done", (terminated | truncated).unsqueeze(-1))
+        return out
+
+    # Placing cars (tests, probes, data generation) -----------------------------------------------
+    def place_cars(
+        self,
+        distance_m: torch.Tensor | float,
+        track_pos: torch.Tensor | float = 0.0,
+        angle: torch.Tensor | float = 0.0,
+        speed_mps: torch.Tensor | float = 0.0,
+        mask: torch.Tensor | None = None,
+    ) -> TensorDictBase:
+        """Put cars at (distance along the track, d_c, alpha) rolling at ``speed_mps``.
+
+        Starts a new episode for the placed cars (``mask`` (B,) bool selects them; all by
+        default) and returns the observation, like ``reset``.
+        """
+
+        def as_tensor(value) -> torch.Tensor:
+            t = torch.as_tensor(value, dtype=torch.float64, device=self.device)
+            return t.expand(self._n).clone()
+
+        self._place(
+            as_tensor(distance_m),
+            as_tensor(track_pos),
+            as_tensor(angle),
+            as_tensor(speed_mps),
+            mask,
+        )
+        return self._observe(with_reward=False)
+
+    def _place(self, s, track_pos, angle, speed, mask) -> None:
+        s = torch.remainder(s, self.track.length_m)
+        x, y, track_heading = self.track.pose_at(s, track_pos * self.track.half_width_m)
+        fresh = CarState.at_rest(x, y, track_heading + angle, speed, self.car_params)
+        index = self.track.index_at(s)
+        zeros = torch.zeros_like(s)
+        if mask is None:
+            self._car, self._index = fresh, index
+            self._progress, self._elapsed = zeros, zeros.clone()
+            self._steps = torch.zeros_like(self._steps)
+        else:
+            mask = mask.to(self.device).reshape(self._n)
+            self._car = self._car.where(mask, fresh)
+            self._index = torch.where(mask, index, self._index)
+            self._progress = torch.where(mask, zeros, self._progress)
+            self._elapsed = torch.where(mask, zeros, self._elapsed)
+            self._steps = torch.where(mask, 0, self._steps)
+
+    # Observation ----------------------------------------------------------------------------------
+    def _observe(self, with_reward: bool) -> TensorDictBase:
+        car, track = self._car, self.track
+        index, s, d, track_heading = track.project(car.x, car.y, self._index)
+        s = torch.remainder(s, track.length_m)
+        self._index, self._s = index, s
+        track_pos = d / track.half_width_m
+        self._on_road = track_pos.abs() <= 1.0
+        angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
+        self._angle = angle
+        f32 = torch.float32
+        curvature = track.centre[
+            (index.unsqueeze(-1) + self._lookahead_steps) % track.centre.shape[0], 4
+        ]
+        state = {
+            "track_pos": track_pos.to(f32).unsqueeze(-1),
+            "angle": angle.to(f32).unsqueeze(-1),
+            "speed_mps": car.speed_mps.to(f32).unsqueeze(-1),
+            "distance_m": s.to(f32).unsqueeze(-1),
+            "curvature_ahead": curvature.to(f32),
+        }
+        out = {
+            TRACK_KEY: self.range_finders(car.x, car.y, car.heading, index, self._on_road).to(f32),
+            CAR_KEY: torch.cat([car.speed_mps.unsqueeze(-1), car.wheel_spin_radps], -1).to(f32),
+            STATE_KEY: state,
+        }
+        if self.camera is not None:
+            out[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
+        if with_reward:
+            out["reward"] = reward(car.speed_mps, angle, track_pos).to(f32).unsqueeze(-1)
+        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+
+
+def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
+    if isinstance(batch_size, int) and not isinstance(batch_size, bool):
+        batch_size = (batch_size,)
+    try:
+        batch = torch.Size(batch_size)
+    except TypeError:
+        batch = None
+    if batch is None or len(batch) != 1 or batch[0] < 1:
+        raise ValueError(f"batch_size must be a positive int B or (B,), got {batch_size!r}")
+    return batch
