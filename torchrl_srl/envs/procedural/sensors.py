@@ -70,7 +70,8 @@ class RangeFinders:
         safe = torch.where(denom.abs() > _EPS, denom, 1.0)
         t_line = (wx * ey - wy * ex) / safe
         lam = (wx * uy - wy * ux) / safe
-        line_ok = (denom.abs() > _EPS) & (lam >= 0) & (lam <= 1) & (t_line > _EPS)
+        # Small tolerances at the ends: a beam through the joint of two pieces must hit one.
+        line_ok = (denom.abs() > _EPS) & (lam >= -1e-9) & (lam <= 1 + 1e-9) & (t_line > _EPS)
         # Arc edges: |o + t u - c| = radius, keeping roots on the arc's side of its chord.
         cx, cy = ox - centre[..., 0], oy - centre[..., 1]
         half_b = ux * cx + uy * cy
@@ -79,7 +80,7 @@ class RangeFinders:
         best = torch.full_like(denom, math.inf)
         for t in (-half_b - root, -half_b + root):
             qx, qy = ox + t * ux - ax, oy + t * uy - ay
-            on_arc = side * (ex * qy - ey * qx) >= 0
+            on_arc = side * (ex * qy - ey * qx) >= -1e-6
             ok = is_arc & (disc >= 0) & (t > _EPS) & on_arc
             best = torch.where(ok, torch.minimum(best, t), best)
         best = torch.where(~is_arc & line_ok, t_line, best)

@@ -1,0 +1,58 @@
+"""The driver's-seat camera: where the road appears in the image."""
+
+import pytest
+import torch
+
+from torchrl_srl.envs.procedural import ProceduralRacingEnv, Track
+from torchrl_srl.envs.procedural.themes import NAMED_THEMES
+
+ROAD_SLOTS = (0, 1, 2)  # road, centre marking, edge line in the camera's palette
+
+
+def _road_columns(env, obs, row):
+    palette = env.camera.palette  # (M, 3)
+    pixels = obs["pixels"][0, :, row].t()  # (W, 3)
+    road = torch.zeros(pixels.shape[0], dtype=torch.bool)
+    for slot in ROAD_SLOTS:
+        road |= (pixels == palette[slot]).all(-1)
+    return road.nonzero().flatten()
+
+
+@pytest.fixture
+def camera_env(stadium):
+    track = Track(stadium, NAMED_THEMES["track1"], torch.device("cpu"))
+    return ProceduralRacingEnv(track, batch_size=1, pixels=True)
+
+
+def test_road_is_centred_when_the_car_is_on_the_centre_line(camera_env):
+    obs = camera_env.place_cars(50.0)  # on the first straight, pointing along it
+    horizon = camera_env.camera.horizon_row
+    checked = 0
+    for row in range(horizon + 2, 64):
+        cols = _road_columns(camera_env, obs, row)
+        if cols.numel() == 0 or cols[0] == 0 or cols[-1] == 63:
+            continue  # edges outside the image
+        assert (cols[0] + cols[-1]).item() / 2 == pytest.approx(31.5, abs=0.5), row
+        checked += 1
+    assert checked >= 3
+    # The bottom rows are all road: the road is wider than the view close to the car.
+    assert _road_columns(camera_env, obs, 63).numel() == 64
+
+
+def test_road_shifts_right_in_the_image_when_the_car_is_left_of_centre(camera_env):
+    horizon = camera_env.camera.horizon_row
+    obs = camera_env.place_cars(50.0, track_pos=0.5)
+    row = horizon + 3
+    cols = _road_columns(camera_env, obs, row)
+    assert (cols[0] + cols[-1]).item() / 2 > 33.0
+
+
+def test_frames_differ_between_tracks_and_along_a_track():
+    frames = []
+    for name in ("track1", "track2"):
+        env = ProceduralRacingEnv(name, batch_size=2, pixels=True)
+        frames.append(env.place_cars(torch.tensor([30.0, 600.0]))["pixels"])
+    a, b = frames
+    assert not torch.equal(a[0], a[1])  # a different place on the same track
+    # Another track's theme changes most of the image.
+    assert (a[0] != b[0]).any(0).float().mean().item() > 0.5

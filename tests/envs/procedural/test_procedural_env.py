@@ -1,0 +1,201 @@
+"""ProceduralRacingEnv as a TorchRL env: specs, reward, termination, seeding, resets, actions."""
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import check_env_specs
+
+from torchrl_srl.envs import ProceduralRacingEnv, TerminationRules
+from torchrl_srl.envs.constants import (
+    ANGLE_KEY,
+    CURVATURE_LOOKAHEAD_M,
+    DISTANCE_KEY,
+    SPEED_KEY,
+    TRACK_POS_KEY,
+)
+
+ACCELERATE, BRAKE = 4, 5  # (0, 0.6) and (0, -0.8) in the paper's table
+
+
+def _act(env, action):
+    td = TensorDict(
+        action=torch.as_tensor(action).expand(env.batch_size).clone(), batch_size=env.batch_size
+    )
+    return env.step(td)["next"]
+
+
+@pytest.mark.parametrize("batch_size", [1, 3])
+@pytest.mark.parametrize("pixels", [True, False])
+def test_check_env_specs_passes(batch_size, pixels):
+    env = ProceduralRacingEnv("track2", batch_size=batch_size, pixels=pixels)
+    check_env_specs(env, seed=0)
+    assert ("pixels" in env.observation_spec.keys()) == pixels
+
+
+def test_observation_layout():
+    env = ProceduralRacingEnv("track1", batch_size=2)
+    obs = env.reset()
+    assert obs["pixels"].shape == (2, 3, 64, 64) and obs["pixels"].dtype == torch.uint8
+    assert obs["track"].shape == (2, 19) and obs["car"].shape == (2, 5)
+    assert obs["state", "curvature_ahead"].shape == (2, len(CURVATURE_LOOKAHEAD_M))
+
+
+def test_reward_is_eq_12_of_the_hand_set_state(stadium):
+    env = ProceduralRacingEnv(stadium, batch_size=3, pixels=False, frame_skip=1)
+    env.place_cars(
+        100.0,
+        track_pos=torch.tensor([0.0, 0.5, -0.3]),
+        angle=torch.tensor([0.0, 0.2, -0.4]),
+        speed_mps=20.0,
+    )
+    nxt = _act(env, ACCELERATE)
+    # One 0.02 s step moves the state only slightly from what was set ...
+    assert nxt[SPEED_KEY].flatten().tolist() == pytest.approx([20.0] * 3, abs=0.2)
+    assert nxt[TRACK_POS_KEY].flatten().tolist() == pytest.approx([0.0, 0.5, -0.3], abs=0.05)
+    assert nxt[ANGLE_KEY].flatten().tolist() == pytest.approx([0.0, 0.2, -0.4], abs=0.02)
+    # ... and the reward is eq. (12) of the state it reports.
+    v, a, d = nxt[SPEED_KEY], nxt[ANGLE_KEY], nxt[TRACK_POS_KEY]
+    expected = v * (torch.cos(a) - torch.sin(a).abs() - d.abs())
+    torch.testing.assert_close(nxt["reward"], expected, rtol=1e-5, atol=1e-4)
+    assert nxt["reward"][0].item() == pytest.approx(20.0, abs=0.3)  # centred, aligned: r = v
+
+
+def test_pointing_the_wrong_way_terminates(stadium):
+    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False)
+    env.place_cars(100.0, angle=torch.tensor([0.0, math.radians(100)]), speed_mps=10.0)
+    nxt = _act(env, ACCELERATE)
+    assert nxt["terminated"].flatten().tolist() == [False, True]
+    assert nxt["done"].flatten().tolist() == [False, True]
+
+
+def test_stopping_after_the_grace_period_terminates(stadium):
+    rules = TerminationRules(grace_period_s=0.5, stop_speed_mps=0.5, max_episode_steps=None)
+    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False, rules=rules)
+    env.place_cars(100.0, speed_mps=0.0)
+    flags = []
+    for _ in range(7):  # 0.1 s per step: the grace period ends after step 5
+        flags.append(_act(env, torch.tensor([BRAKE, ACCELERATE]))["terminated"].flatten().tolist())
+    assert [f[0] for f in flags] == [False] * 5 + [True] * 2  # standing still
+    assert not any(f[1] for f in flags)  # driving off
+
+
+def test_completing_a_lap_terminates(ring):
+    env = ProceduralRacingEnv(ring, batch_size=1, pixels=False)
+    obs = env.place_cars(0.0)
+    travelled = 0.0
+    for _ in range(400):
+        # A slow lane keeper on the ground truth, from the paper's six actions.
+        d, a = obs["state", "track_pos"].item(), obs["state", "angle"].item()
+        error = d + 2 * a  # > 0: left of the line or pointing left
+        if obs["state", "speed_mps"].item() > 12.0:
+            action = 5  # brake
+        elif error < -0.1:
+            action = 1  # (0.5, 0.2): hard left
+        else:
+            action = 3 if error < 0.05 else 2  # (+-0.2, 0.4)
+        obs = _act(env, action)
+        travelled += obs["state", "speed_mps"].item() * env.dt_s
+        if obs["terminated"].item():
+            break
+    assert obs["terminated"].item(), "no lap completed in 40 s on a 314 m ring"
+    assert obs["state", "speed_mps"].item() > 5.0  # ended by the lap, not by stopping
+    assert math.cos(obs["state", "angle"].item()) > 0  # nor by pointing the wrong way
+    assert travelled == pytest.approx(ring.length_m, rel=0.05)
+    assert obs[DISTANCE_KEY].item() < 20.0  # just past the start line
+
+
+def test_step_limit_truncates():
+    env = ProceduralRacingEnv(
+        "track1", batch_size=2, pixels=False, rules=TerminationRules(max_episode_steps=3)
+    )
+    env.reset()
+    flags = [_act(env, ACCELERATE)["truncated"].flatten().tolist() for _ in range(3)]
+    assert flags == [[False, False], [False, False], [True, True]]
+
+
+def test_same_seed_same_rollout_different_seed_different_start():
+    def rollout(seed):
+        env = ProceduralRacingEnv("track3", batch_size=2, pixels=True)
+        env.set_seed(seed)
+        obs = env.reset()
+        actions = torch.tensor([[4, 1], [0, 3], [5, 4]])
+        steps = [_act(env, a) for a in actions]
+        return obs, steps
+
+    (obs_a, steps_a), (obs_b, steps_b) = rollout(7), rollout(7)
+    assert (obs_a == obs_b).all()
+    for a, b in zip(steps_a, steps_b, strict=True):
+        assert (a == b).all()
+    obs_c, _ = rollout(8)
+    assert not torch.equal(obs_a["state", "track_pos"], obs_c["state", "track_pos"])
+
+
+def test_partial_reset_touches_only_the_cars_being_reset():
+    env = ProceduralRacingEnv("track4", batch_size=4, pixels=True)
+    env.set_seed(0)
+    td = env.reset()
+    for _ in range(20):
+        td["action"] = torch.tensor([4, 4, 2, 3])
+        td = env.step(td)["next"]
+    observed = ("pixels", "track", "car", "state")
+    before = td.select(*observed).clone()
+    mask = torch.tensor([[True], [False], [True], [False]])
+    # As in a rollout, the reset input carries the last observation (TorchRL keeps it for the
+    # cars not being reset) and the "_reset" mask.
+    after = env.reset(td.clone().set("_reset", mask)).select(*observed)
+    for i in (1, 3):  # untouched
+        assert (after[i] == before[i]).all()
+    for i in (0, 2):  # back on the start line, standing
+        distance = after[DISTANCE_KEY][i].item()
+        assert min(distance, env.track.length_m - distance) < 1.0
+        assert after[SPEED_KEY][i].item() == 0.0
+        assert before[SPEED_KEY][i].item() > 5.0
+    # The untouched cars keep driving from where they were.
+    td = after.clone()
+    td["action"] = torch.tensor([4, 4, 4, 4])
+    nxt = env.step(td)["next"]
+    assert (nxt[DISTANCE_KEY][1] > before[DISTANCE_KEY][1]).item()
+    assert nxt[SPEED_KEY][1].item() > before[SPEED_KEY][1].item() > 5.0
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (torch.tensor([0, 6]), r"out of range: \[6\]"),
+        (torch.tensor([-1, 0]), r"out of range: \[-1\]"),
+        (torch.tensor([0, 1, 2]), r"shape \(2,\)"),
+        (torch.tensor([0.0, 1.0]), "integer indices"),
+    ],
+)
+def test_bad_actions_are_rejected_with_the_value(action, message):
+    env = ProceduralRacingEnv("track1", batch_size=2, pixels=False)
+    env.reset()
+    # Bypass the spec's own projection: the env's boundary check must catch it.
+    with pytest.raises(ValueError, match=message):
+        env._step(TensorDict(action=action, batch_size=[]))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"batch_size": 0}, "batch_size"),
+        ({"batch_size": (2, 3)}, "batch_size"),
+        ({"frame_skip": 0}, "frame_skip"),
+        ({"track": "nowhere"}, "unknown track 'nowhere'"),
+    ],
+)
+def test_bad_constructor_arguments_are_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ProceduralRacingEnv(**{"track": "track1", **kwargs})
+
+
+def test_frame_skip_sets_the_control_period(stadium):
+    # frame_skip is implemented by the env (one step integrates frame_skip robot periods); EnvBase
+    # must not wrap it in a FrameSkipTransform that repeats the whole step.
+    env = ProceduralRacingEnv(stadium, batch_size=1, pixels=False, frame_skip=5)
+    assert type(env) is ProceduralRacingEnv and env.dt_s == pytest.approx(0.1)
+    env.place_cars(100.0, speed_mps=20.0)
+    nxt = _act(env, ACCELERATE)
+    assert nxt[DISTANCE_KEY].item() == pytest.approx(102.0, abs=0.1)  # 20 m/s for 0.1 s
