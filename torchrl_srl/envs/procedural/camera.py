@@ -20,6 +20,8 @@ relative to the nearest stretch only). Output: uint8 (B, 3, size, size).
 from __future__ import annotations
 
 import math
+import sys
+from functools import partial
 
 import numpy as np
 import torch
@@ -32,7 +34,6 @@ _SKY_BINS = 1440  # skyline resolution: 0.25 degree
 _TEX_S_M = 0.1  # ground texture resolution along the track
 _TEX_D_M = 0.05  # ground texture resolution across the track
 _OBJ_MIN_DEPTH_M = 4.0  # nearer objects are not drawn (keeps them in a band of rows)
-_SHARP = 1e4  # steepness of the clamp() steps used instead of comparisons (see render())
 (
     _ROAD,
     _CENTRE,
@@ -58,9 +59,11 @@ class Camera:
         fov_deg: float = 100.0,
         height_m: float = 2.0,
         horizon_row: int | None = None,
-        control_columns: int = 17,
+        control_columns: int = 9,
         view_distance_m: float = 90.0,
     ) -> None:
+        if sys.byteorder != "little":
+            raise RuntimeError("the camera packs colours assuming a little-endian machine")
         if not 10.0 <= fov_deg <= 150.0:
             raise ValueError(f"fov_deg must be in [10, 150], got {fov_deg!r}")
         self.track = track
@@ -98,7 +101,7 @@ class Camera:
         # Objects closer than _OBJ_MIN_DEPTH_M are not drawn, so none reaches below this row.
         band = min(size, math.ceil(self.horizon_row + self.focal_px * height_m / _OBJ_MIN_DEPTH_M))
         row_px = torch.arange(band, dtype=torch.float32, device=dev) + 0.5
-        self._row_sharp = (row_px * _SHARP).view(-1, 1)
+        self._row_px = row_px.view(-1, 1)
 
     # Precomputation -------------------------------------------------------------------------------
     def _build_ground_texture(self, theme: Theme) -> None:
@@ -127,9 +130,7 @@ class Camera:
         material = np.where(d >= hw, np.where(kerb_b, _KERB_B, _KERB_A), material)
         verge_b = np.floor(s / theme.verge_stripe_m) % 2 == 1 if theme.verge_stripe_m > 0 else False
         material[:, -1:] = np.where(verge_b, _VERGE_B, _VERGE_A)
-        self._texture = torch.tensor(
-            material.reshape(-1), dtype=torch.float32, device=self.track.device
-        )
+        self._texture_material = material.reshape(-1)  # packed into colours in _build_sky
         self._tex_cols = n_d
         self._tex_rows = n_s
 
@@ -147,14 +148,12 @@ class Camera:
         material = np.where(landmark, _LANDMARK, material)
         rows_up = self.focal_px * np.tan(np.radians(height_deg))
         self._sky_height = torch.tensor(rows_up, dtype=torch.float32, device=dev)
-        self._sky_material = torch.tensor(material, dtype=torch.float32, device=dev)
+        sky_material = material
         # Sky gradient: one palette slot per sky row.
         sky_rows = self.horizon_row
         t = np.linspace(0.0, 1.0, sky_rows)[:, None]
         gradient = (1 - t) * np.array(theme.sky_top) + t * np.array(theme.sky_horizon)
-        self._sky_row_material = (
-            torch.arange(sky_rows, device=dev, dtype=torch.float32).view(-1, 1) + _SKY0
-        )
+        sky_row_material = np.arange(sky_rows)[:, None] + _SKY0
         base = [
             theme.road,
             theme.centre_marking,
@@ -170,9 +169,15 @@ class Camera:
         ]
         palette = np.concatenate([np.array(base, dtype=np.float64), gradient]).round()
         self.palette = torch.tensor(palette, dtype=torch.uint8, device=dev)  # (M, 3)
-        # RGBA packed in one int32 per material: the final lookup is a single index_select.
-        rgba = torch.cat([self.palette, torch.full_like(self.palette[:, :1], 255)], 1)
-        self._palette_rgba = rgba.contiguous().view(torch.int32).view(-1)
+        # Each colour as one exact float32 integer r + 256 g + 65536 b (< 2^24): layers blend
+        # with 0/1 steps in float arithmetic, and the bytes of the int32 image are R, G, B, 0
+        # (little-endian, checked in __init__), so no palette lookup is needed at the end.
+        packed = palette @ np.array([1.0, 256.0, 65536.0])
+        as_tensor = partial(torch.tensor, dtype=torch.float32, device=dev)
+        self._texture = as_tensor(packed[self._texture_material])
+        self._sky_colour = as_tensor(packed[sky_material])
+        self._sky_row_colour = as_tensor(packed[sky_row_material])
+        self._obj_low, self._obj_high = float(packed[_OBJ_LOW]), float(packed[_OBJ_HIGH])
         rows_up = self.horizon_row - (torch.arange(sky_rows, device=dev, dtype=torch.float32) + 0.5)
         self._row_up = rows_up.view(-1, 1)
 
@@ -202,17 +207,15 @@ class Camera:
         ``index``.
 
         Written with arithmetic only: on CPU, ``torch.where`` and comparisons cost 5-50x a
-        multiply-add per element, so steps are ``clamp((a - b) * _SHARP, 0, 1)`` and layers are
-        blended as ``base + step * (top - base)``; material indices are small integers held in
-        float32 until the single palette lookup at the end.
+        multiply-add per element, so steps are ``clamp(sign(a - b), 0)`` and layers are blended
+        as ``base + step * (top - base)`` on colours packed into exact float32 integers.
         """
         cos_h, sin_h = torch.cos(heading), torch.sin(heading)
         sky = self._sky(heading)
         ground = self._ground(x, y, cos_h, sin_h, index)
-        material = self._objects(torch.cat([sky, ground], dim=1), x, y, cos_h, sin_h, index)
-        rgba = self._palette_rgba.index_select(0, material.int().view(-1))
-        rgba = rgba.view(torch.uint8).view(*material.shape, 4)
-        return rgba[..., :3].permute(0, 3, 1, 2).contiguous()
+        colour = self._objects(torch.cat([sky, ground], dim=1), x, y, cos_h, sin_h, index)
+        rgb0 = colour.int().view(torch.uint8).view(*colour.shape, 4)
+        return rgb0[..., :3].permute(0, 3, 1, 2).contiguous()
 
     def _ground(self, x, y, cos_h, sin_h, index) -> torch.Tensor:
         f32 = torch.float32
@@ -226,8 +229,9 @@ class Camera:
         )
         s_d = torch.stack([s_pt, d_pt], dim=-2) @ self._interp  # (B, R, 2, W)
         s_pix, d_pix = s_d.unbind(-2)
-        # s is continuous and > -period here (see Track.project), so frac() gives the phase.
-        row = torch.frac(s_pix * (1.0 / self._period_m) + 1.0).mul_(self._tex_rows).floor_()
+        phase = s_pix * (1.0 / self._period_m)
+        row = (phase - torch.floor(phase)).mul_(self._tex_rows).floor_()
+        row = row.clamp_(max=self._tex_rows - 1)  # phase may round up to exactly 1
         col = d_pix.abs().mul_(1.0 / _TEX_D_M).clamp_(max=self._tex_cols - 1).floor_()
         texel = row.mul_(self._tex_cols).add_(col).int()
         return self._texture.index_select(0, texel.view(-1)).view(texel.shape)
@@ -237,11 +241,11 @@ class Camera:
         bins = torch.floor(torch.remainder(bearing, 2 * math.pi) * (_SKY_BINS / (2 * math.pi)))
         bins = bins.long().clamp_(max=_SKY_BINS - 1)
         height = self._sky_height[bins].unsqueeze(1)  # (B, 1, W) rows above the horizon
-        skyline = self._sky_material[bins].unsqueeze(1)
-        above = torch.clamp((height - self._row_up) * _SHARP, 0.0, 1.0)  # (B, rows, W)
-        return self._sky_row_material + above * (skyline - self._sky_row_material)
+        skyline = self._sky_colour[bins].unsqueeze(1)
+        above = torch.sign(height - self._row_up).clamp_(min=0.0)  # (B, rows, W)
+        return torch.addcmul(self._sky_row_colour, above, skyline - self._sky_row_colour)
 
-    def _objects(self, material, x, y, cos_h, sin_h, index) -> torch.Tensor:
+    def _objects(self, colour, x, y, cos_h, sin_h, index) -> torch.Tensor:
         ids = self._obj_first[index].unsqueeze(-1) + self._obj_offsets  # (B, K), padded table
         xy = self._obj_xy.index_select(0, ids.view(-1)).view(*ids.shape, 2)
         rx, ry = xy[..., 0] - x.unsqueeze(-1), xy[..., 1] - y.unsqueeze(-1)
@@ -258,21 +262,21 @@ class Camera:
         near = (depth.unsqueeze(-1) + (~covers) * 1e9).min(dim=1)
         inv = inv_depth.gather(1, near.indices)
         missing = (near.values > 1e8) * 1e6  # push the span of uncovered columns off-image
-        # Row bounds of each column's object, scaled by _SHARP so one clamp makes a step.
-        top = ((self.horizon_row - self._obj_top * inv + missing) * _SHARP).unsqueeze(1)
-        split = ((self.horizon_row - self._obj_split * inv + missing) * _SHARP).unsqueeze(1)
-        bottom = ((self.horizon_row + self.height_m * inv + missing) * _SHARP).unsqueeze(1)
-        rows = self._row_sharp  # (band, 1): objects never reach below the band
-        band = material[:, : rows.shape[0]]
-        below_top = torch.clamp(rows - top, 0.0, 1.0)
-        below_split = torch.clamp(rows - split, 0.0, 1.0)
-        below_bottom = torch.clamp(rows - bottom, 0.0, 1.0)
-        # Above top: material; top..split: upper part; split..bottom: lower part; below: material.
-        out = torch.addcmul(band, below_top, _OBJ_HIGH - band)
-        out.add_(below_split, alpha=_OBJ_LOW - _OBJ_HIGH)
-        out.addcmul_(below_bottom, band - _OBJ_LOW)
-        material[:, : rows.shape[0]] = out
-        return material
+        # Row bounds of each column's object.
+        top = (self.horizon_row - self._obj_top * inv + missing).unsqueeze(1)
+        split = (self.horizon_row - self._obj_split * inv + missing).unsqueeze(1)
+        bottom = (self.horizon_row + self.height_m * inv + missing).unsqueeze(1)
+        rows = self._row_px  # (band, 1): objects never reach below the band
+        band = colour[:, : rows.shape[0]]
+        below_top = torch.sign(rows - top).clamp_(min=0.0)
+        below_split = torch.sign(rows - split).clamp_(min=0.0)
+        below_bottom = torch.sign(rows - bottom).clamp_(min=0.0)
+        # Above top: unchanged; top..split: upper part; split..bottom: lower part; below: unchanged.
+        out = torch.addcmul(band, below_top, self._obj_high - band)
+        out.add_(below_split, alpha=self._obj_low - self._obj_high)
+        out.addcmul_(below_bottom, band - self._obj_low)
+        colour[:, : rows.shape[0]] = out
+        return colour
 
 
 def _common_period(periods: list[float]) -> float:

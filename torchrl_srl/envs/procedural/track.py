@@ -529,7 +529,9 @@ class Track:
         # the distance to the arc's centre, and ds = atan(t) / |k| with t = |k| a / (1 - k l).
         # After the iterations |a| <= spacing / 2 << radius, so atan(t) / t is its series
         # 1 - t^2/3 + t^4/5 (error < t^6/7 < 1e-9 for radii above 10 m).
-        one_minus_kl = 1.0 - k * lateral
+        # Points beyond an arc's centre (far off the road) would divide by <= 0: clamp, so that
+        # they come out finite, far from the road, instead of NaN.
+        one_minus_kl = torch.clamp(1.0 - k * lateral, min=1e-3)
         k_rho = torch.sqrt((k * along) ** 2 + one_minus_kl**2)
         d = (2.0 * lateral - k * (lateral * lateral + along * along)) / (1.0 + k_rho)
         t2 = (k * along / one_minus_kl) ** 2

@@ -1,0 +1,175 @@
+"""Throughput of the procedural stand-in against gymnasium's CarRacing-v3, measured in one run.
+
+Prints car-steps/s of ``ProceduralRacingEnv`` for B = 1, 16, 64, 256 cars with and without pixels
+(random actions, ``step_and_maybe_reset`` so finished cars restart as in training), where one
+step's time goes at B=64 with pixels, and CarRacing-v3's steps/s (single process, random
+actions; it renders its 96x96 observation every step). The last line is the issue's target
+figure: ``procedural_b64_pixels/carracing=R`` (goal: R >= 150).
+
+Run: ``PYTHONPATH=. python bench/procedural_throughput.py`` (``--help`` for options). CarRacing
+needs ``gymnasium[box2d]`` (the ``bench`` extra); the script installs it with pip when it is
+missing, or says that it cannot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import subprocess
+import sys
+import time
+
+import torch
+
+from torchrl_srl.envs.procedural import ProceduralRacingEnv, dynamics
+
+
+def best_rate(run, count: int, seconds: float, repeats: int) -> float:
+    """Best of ``repeats`` rates (count per second) of ``run()``, each timed for ~``seconds``.
+
+    The best (not the mean) because other jobs share this machine: slow repeats measure them.
+    """
+    run()  # warm up
+    best = 0.0
+    for _ in range(repeats):
+        n, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            run()
+            n += 1
+        best = max(best, n * count / (time.perf_counter() - start))
+    return best
+
+
+def procedural_rate(batch: int, pixels: bool, seconds: float, repeats: int) -> float:
+    env = ProceduralRacingEnv("track1", batch_size=batch, pixels=pixels)
+    env.set_seed(0)
+    generator = torch.Generator().manual_seed(0)
+    actions = torch.randint(0, 6, (256, batch), generator=generator)
+    state = {"td": env.reset(), "i": 0}
+
+    def run() -> None:
+        td = state["td"]
+        td.set("action", actions[state["i"] % len(actions)])
+        _, state["td"] = env.step_and_maybe_reset(td)
+        state["i"] += 1
+
+    return best_rate(run, batch, seconds, repeats)
+
+
+def breakdown(batch: int, seconds: float, repeats: int) -> list[tuple[str, float]]:
+    """Milliseconds per env step at ``batch`` cars with pixels, by part."""
+    env = ProceduralRacingEnv("track1", batch_size=batch, pixels=True)
+    td = env.reset()
+    td.set("action", torch.full((batch,), 4))
+    for _ in range(20):  # get the cars moving
+        td = env.step(td)["next"].set("action", torch.full((batch,), 4))
+    car, track = env._car, env.track
+    steer, accel = torch.zeros(batch), torch.full((batch,), 0.6)
+    on_road = torch.ones(batch, dtype=torch.bool)
+    index = track.project(car.x, car.y, env._index)[0]
+    parts = {
+        "dynamics (5 substeps)": lambda: dynamics.step(
+            car, steer, accel, on_road, env.car_params, 0.02, env.frame_skip
+        ),
+        "projection onto the track": lambda: track.project(car.x, car.y, env._index),
+        "range finders": lambda: env.range_finders(car.x, car.y, car.heading, index, on_road),
+        "camera": lambda: env.camera.render(car.x, car.y, car.heading, index),
+        "whole env.step": lambda: env.step(td),
+    }
+    times = [(name, 1e3 / best_rate(fn, 1, seconds, repeats)) for name, fn in parts.items()]
+    accounted = sum(t for name, t in times[:-1])
+    times.insert(-1, ("rest (reward, rules, TensorDict, EnvBase)", times[-1][1] - accounted))
+    return times
+
+
+def ensure_box2d(install: bool) -> str | None:
+    """None when CarRacing can run, else the reason it cannot."""
+    try:
+        importlib.import_module("Box2D")
+        return None
+    except ImportError:
+        pass
+    if not install:
+        return "Box2D is not installed (pip install 'gymnasium[box2d]', or run with --install)"
+    print("installing gymnasium[box2d] for the CarRacing-v3 baseline ...", flush=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "gymnasium[box2d]"],
+        capture_output=True,
+        text=True,
+    )
+    if result.returncode != 0:
+        return f"pip install 'gymnasium[box2d]' failed: {result.stderr.strip()[-300:]}"
+    importlib.invalidate_caches()
+    try:
+        importlib.import_module("Box2D")
+    except ImportError as err:
+        return f"Box2D still not importable after installing: {err}"
+    return None
+
+
+def carracing_rate(seconds: float, repeats: int) -> float:
+    import gymnasium
+
+    env = gymnasium.make("CarRacing-v3")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+
+    def run() -> None:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+
+    rate = best_rate(run, 1, seconds, repeats)
+    env.close()
+    return rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
+    parser.add_argument("--seconds", type=float, default=1.5, help="time per repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats per figure (best kept)")
+    parser.add_argument(
+        "--batch-sizes", type=int, nargs="+", default=[1, 16, 64, 256], help="cars per env"
+    )
+    parser.add_argument(
+        "--no-install",
+        dest="install",
+        action="store_false",
+        help="do not pip-install gymnasium[box2d] when it is missing",
+    )
+    args = parser.parse_args()
+    if args.threads < 1:
+        parser.error(f"--threads must be >= 1, got {args.threads}")
+    torch.set_num_threads(args.threads)
+    print(
+        f"torch {torch.__version__}, {args.threads} thread(s); best of {args.repeats} x "
+        f"{args.seconds} s per figure"
+    )
+
+    rates: dict[tuple[int, bool], float] = {}
+    print("\nProceduralRacingEnv('track1'), car-steps/s:")
+    print(f"{'B':>5} {'no pixels':>12} {'pixels':>12}")
+    for batch in args.batch_sizes:
+        for pixels in (False, True):
+            rates[batch, pixels] = procedural_rate(batch, pixels, args.seconds, args.repeats)
+        print(f"{batch:>5} {rates[batch, False]:>12,.0f} {rates[batch, True]:>12,.0f}")
+
+    print("\nWhere one env step goes (B=64, pixels), ms:")
+    for name, ms in breakdown(64, args.seconds / 3, args.repeats):
+        print(f"  {name:<42} {ms:7.3f}")
+
+    reason = ensure_box2d(args.install)
+    if reason is not None:
+        print(f"\nCarRacing-v3 baseline unavailable: {reason}")
+        print("procedural_b64_pixels/carracing=unavailable")
+        return
+    carracing = carracing_rate(args.seconds, args.repeats)
+    print(f"\nCarRacing-v3 (gymnasium, 1 process, random actions): {carracing:,.0f} steps/s")
+    if (64, True) not in rates:
+        rates[64, True] = procedural_rate(64, True, args.seconds, args.repeats)
+    print(f"procedural_b64_pixels/carracing={rates[64, True] / carracing:.1f}")
+
+
+if __name__ == "__main__":
+    main()
