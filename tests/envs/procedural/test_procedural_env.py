@@ -152,6 +152,13 @@ def test_partial_reset_touches_only_the_cars_being_reset():
         assert min(distance, env.track.length_m - distance) < 1.0
         assert after[SPEED_KEY][i].item() == 0.0
         assert before[SPEED_KEY][i].item() > 5.0
+    # The reset cars look exactly like cars freshly reset from the same seed (the second draw).
+    twin = ProceduralRacingEnv("track4", batch_size=4, pixels=True)
+    twin.set_seed(0)
+    twin.reset()
+    fresh = twin.reset().select(*observed)
+    for i in (0, 2):
+        assert (after[i] == fresh[i]).all()
     # The untouched cars keep driving from where they were.
     td = after.clone()
     td["action"] = torch.tensor([4, 4, 4, 4])

@@ -120,17 +120,21 @@ def step(
     tan_delta = torch.tan(steer.to(dtype) * p.max_steer_rad)
     yaw_gain = dt_s / p.yaw_time_constant_s
     inv_mass = 1.0 / p.mass_kg
+    # Speed-independent parts, hoisted out of the substep loop (it runs frame_skip times).
+    fixed_accel = -(brake_n + p.rolling_resistance_n) * inv_mass
+    grip_sq = grip_accel * grip_accel
+    min_lateral_sq = 0.09 * grip_sq  # at least 30% of the grip is left for cornering
+    kinematic_gain = tan_delta / p.wheelbase_m
+    inv_us_sq = 1.0 / p.understeer_speed_mps**2
     for _ in range(substeps):
         v_safe = v.clamp(min=1.0)
         drive_request_n = throttle * torch.clamp(p.power_w / v_safe, max=p.max_drive_force_n)
         drive_n = torch.minimum(drive_request_n, drive_grip_n)
-        resist_n = p.drag_n_per_mps2 * v * v + p.rolling_resistance_n + off_road_coef * v
-        accel = (drive_n - brake_n - resist_n) * inv_mass
-        # Friction circle: what the longitudinal force leaves for cornering (at least 30%).
-        lateral_grip = torch.sqrt(
-            torch.clamp(grip_accel * grip_accel - accel * accel, min=0.09 * grip_accel**2)
-        )
-        yaw_request = v * tan_delta / (p.wheelbase_m * (1.0 + (v / p.understeer_speed_mps) ** 2))
+        resist_n = (p.drag_n_per_mps2 * v + off_road_coef) * v
+        accel = fixed_accel + (drive_n - resist_n) * inv_mass
+        # Friction circle: what the longitudinal force leaves for cornering.
+        lateral_grip = torch.sqrt(torch.maximum(grip_sq - accel * accel, min_lateral_sq))
+        yaw_request = v * kinematic_gain / (1.0 + v * v * inv_us_sq)
         yaw_limit = lateral_grip / v_safe
         yaw_target = torch.maximum(torch.minimum(yaw_request, yaw_limit), -yaw_limit)
         r = r + (yaw_target - r) * yaw_gain
@@ -138,8 +142,9 @@ def step(
         scrub = torch.clamp((yaw_request.abs() - yaw_limit) * v * 0.1, min=0.0, max=3.0)
         v = torch.clamp(v + (accel - scrub) * dt_s, min=0.0)
         heading = heading + r * dt_s
-        x = x + v * torch.cos(heading) * dt_s
-        y = y + v * torch.sin(heading) * dt_s
+        step_m = v * dt_s
+        x = x + step_m * torch.cos(heading)
+        y = y + step_m * torch.sin(heading)
     heading = torch.remainder(heading + math.pi, 2 * math.pi) - math.pi
     wheels = _wheel_spin(
         state.wheel_spin_radps,

@@ -148,7 +148,11 @@ class ProceduralRacingEnv(EnvBase):
         track_pos = noise * 0.1 * (2 * draws[1] - 1)
         angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
         self._place(s, track_pos, angle, torch.zeros_like(s), mask)
-        return self._observe(with_reward=False)
+        previous = None
+        if mask is not None and self.camera is not None and PIXELS_KEY in tensordict.keys():
+            # A partial reset (TorchRL keeps the other cars' entries): render only new starts.
+            previous = (mask, tensordict.get(PIXELS_KEY))
+        return self._observe(with_reward=False, previous_pixels=previous)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = validate_action(tensordict.get("action"), self.batch_size)
@@ -227,7 +231,11 @@ class ProceduralRacingEnv(EnvBase):
             self._steps = torch.where(mask, 0, self._steps)
 
     # Observation ----------------------------------------------------------------------------------
-    def _observe(self, with_reward: bool) -> TensorDictBase:
+    def _observe(
+        self,
+        with_reward: bool,
+        previous_pixels: tuple[torch.Tensor, torch.Tensor] | None = None,
+    ) -> TensorDictBase:
         car, track = self._car, self.track
         index, s, d, track_heading = track.project(car.x, car.y, self._index)
         s = torch.remainder(s, track.length_m)
@@ -252,8 +260,14 @@ class ProceduralRacingEnv(EnvBase):
             CAR_KEY: torch.cat([car.speed_mps.unsqueeze(-1), car.wheel_spin_radps], -1).to(f32),
             STATE_KEY: state,
         }
-        if self.camera is not None:
+        if self.camera is not None and previous_pixels is None:
             out[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
+        elif self.camera is not None:
+            mask, previous = previous_pixels
+            ids = mask.nonzero().squeeze(-1)
+            pixels = previous.clone()
+            pixels[ids] = self.camera.render(car.x[ids], car.y[ids], car.heading[ids], index[ids])
+            out[PIXELS_KEY] = pixels
         if with_reward:
             out["reward"] = reward(car.speed_mps, angle, track_pos).to(f32).unsqueeze(-1)
         return TensorDict(out, batch_size=self.batch_size, device=self.device)

@@ -38,6 +38,22 @@ class RangeFinders:
             [math.radians(a) for a in angles_deg], dtype=torch.float64, device=track.device
         )
         self._offsets = torch.arange(track.edge_window, device=track.device)
+        # Edge pieces as one (9, P + window, 2) table (a, b, centre, radius, side, is_arc per
+        # piece and side), the first ``window`` pieces repeated at the end: no modulo needed.
+        edges = track.edges
+        table = torch.cat(
+            [
+                edges["a"].permute(2, 0, 1),
+                edges["b"].permute(2, 0, 1),
+                edges["centre"].permute(2, 0, 1),
+                edges["radius"].unsqueeze(0),
+                edges["side"].unsqueeze(0),
+                edges["is_arc"].to(torch.float64).unsqueeze(0),
+            ]
+        )
+        table = torch.cat([table, table[:, : track.edge_window]], 1)
+        self._table = table.contiguous()
+        self._first = track.edge_first
 
     def __call__(
         self,
@@ -48,41 +64,34 @@ class RangeFinders:
         on_road: torch.Tensor,
     ) -> torch.Tensor:
         """Readings (B, n_beams) for cars at (x, y, heading), nearest centre sample ``index``."""
-        track = self.track
-        edges = track.edges
-        n_pieces = edges["a"].shape[0]
-        pieces = (track.edge_first[index].unsqueeze(-1) + self._offsets) % n_pieces  # (B, M)
-        # Edge parameters per car: (B, 1, M*2, ...), the beam axis broadcast in dim 1.
-        a = edges["a"][pieces].flatten(1, 2).unsqueeze(1)
-        b = edges["b"][pieces].flatten(1, 2).unsqueeze(1)
-        centre = edges["centre"][pieces].flatten(1, 2).unsqueeze(1)
-        radius = edges["radius"][pieces].flatten(1, 2).unsqueeze(1)
-        side = edges["side"][pieces].flatten(1, 2).unsqueeze(1)
-        is_arc = edges["is_arc"][pieces].flatten(1, 2).unsqueeze(1)
+        pieces = self._first[index].unsqueeze(-1) + self._offsets  # (B, M), padded table
+        # (9, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
+        params = self._table.index_select(1, pieces.view(-1)).view(9, pieces.shape[0], 1, -1)
+        ax, ay, bx, by, cx, cy, radius, side, arc_flag = params.unbind(0)
+        is_arc = arc_flag > 0.5
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
         ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
-        ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
         ex, ey = bx - ax, by - ay
-        # Straight edges: solve o + t u = a + lam (b - a).
+        # Straight edges: solve o + t u = a + lam (b - a); a tiny tolerance at the ends, so that
+        # a beam through the joint of two pieces hits one of them.
         wx, wy = ax - ox, ay - oy
         denom = ux * ey - uy * ex
-        safe = torch.where(denom.abs() > _EPS, denom, 1.0)
-        t_line = (wx * ey - wy * ex) / safe
-        lam = (wx * uy - wy * ux) / safe
-        # Small tolerances at the ends: a beam through the joint of two pieces must hit one.
-        line_ok = (denom.abs() > _EPS) & (lam >= -1e-9) & (lam <= 1 + 1e-9) & (t_line > _EPS)
+        parallel = denom.abs() < _EPS
+        inv = 1.0 / (denom + parallel)
+        t_line = (wx * ey - wy * ex) * inv
+        lam = (wx * uy - wy * ux) * inv
+        line_ok = ~parallel & (lam >= -1e-9) & (lam <= 1 + 1e-9) & (t_line > _EPS) & ~is_arc
+        best = torch.where(line_ok, t_line, math.inf)
         # Arc edges: |o + t u - c| = radius, keeping roots on the arc's side of its chord.
-        cx, cy = ox - centre[..., 0], oy - centre[..., 1]
-        half_b = ux * cx + uy * cy
-        disc = half_b * half_b - (cx * cx + cy * cy - radius * radius)
+        dx, dy = ox - cx, oy - cy
+        half_b = ux * dx + uy * dy
+        disc = half_b * half_b - (dx * dx + dy * dy - radius * radius)
         root = torch.sqrt(disc.clamp(min=0.0))
-        best = torch.full_like(denom, math.inf)
+        arc_ok = is_arc & (disc >= 0)
         for t in (-half_b - root, -half_b + root):
             qx, qy = ox + t * ux - ax, oy + t * uy - ay
-            on_arc = side * (ex * qy - ey * qx) >= -1e-6
-            ok = is_arc & (disc >= 0) & (t > _EPS) & on_arc
+            ok = arc_ok & (t > _EPS) & (side * (ex * qy - ey * qx) >= -1e-6)
             best = torch.where(ok, torch.minimum(best, t), best)
-        best = torch.where(~is_arc & line_ok, t_line, best)
         reading = best.amin(-1).clamp(max=self.range_m)
         return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
