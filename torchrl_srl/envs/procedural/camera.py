@@ -227,8 +227,11 @@ class Camera:
         _, s_pt, d_pt, _ = self.track.project(
             px, py, hint, self._depth_steps, iterations=2, with_index=False
         )
-        s_d = torch.stack([s_pt, d_pt], dim=-2) @ self._interp  # (B, R, 2, W)
-        s_pix, d_pix = s_d.unbind(-2)
+        # One 2-D matmul (a batched one over (B, R) would be many tiny products).
+        controls = torch.stack([s_pt, d_pt])  # (2, B, R, C)
+        s_pix, d_pix = (controls.view(-1, controls.shape[-1]) @ self._interp).view(
+            2, *s_pt.shape[:-1], -1
+        )
         phase = s_pix * (1.0 / self._period_m)
         row = (phase - torch.floor(phase)).mul_(self._tex_rows).floor_()
         row = row.clamp_(max=self._tex_rows - 1)  # phase may round up to exactly 1
@@ -255,13 +258,16 @@ class Camera:
         visible = (depth > _OBJ_MIN_DEPTH_M) & (depth < self._view_distance_m)
         inv_depth = self.focal_px / depth.clamp(min=_OBJ_MIN_DEPTH_M)
         centre_col = -lateral * inv_depth  # pixels from the image centre, + right
-        half = self._obj_half_width * inv_depth
-        # Per column, the nearest object covering it (B, K, W) -> (B, W).
-        covers = (self._col_px - centre_col.unsqueeze(-1)).abs() < half.unsqueeze(-1)
-        covers &= visible.unsqueeze(-1)
-        near = (depth.unsqueeze(-1) + (~covers) * 1e9).min(dim=1)
+        half = self._obj_half_width * inv_depth * visible  # invisible objects cover nothing
+        # Per column, the nearest object covering it (B, K, W) -> (B, W): depth where covered,
+        # depth + 1e9 elsewhere.
+        uncovered = torch.sign(
+            (self._col_px - centre_col.unsqueeze(-1)).abs_() - half.unsqueeze(-1)
+        ).clamp_(min=0.0)
+        near = (depth.unsqueeze(-1) + uncovered * 1e9).min(dim=1)
         inv = inv_depth.gather(1, near.indices)
-        missing = (near.values > 1e8) * 1e6  # push the span of uncovered columns off-image
+        # Push the span of uncovered columns off the image.
+        missing = torch.sign(near.values - 1e8).clamp_(min=0.0) * 1e6
         # Row bounds of each column's object.
         top = (self.horizon_row - self._obj_top * inv + missing).unsqueeze(1)
         split = (self.horizon_row - self._obj_split * inv + missing).unsqueeze(1)
