@@ -1,4 +1,5 @@
-"""Render the README's strip of camera frames: one row per named track, cars on the centre line.
+"""Render the README's strip of camera frames: one row per named track, cars on the centre line
+(on the start straight, then in the track's sharpest turns).
 
 Run: ``PYTHONPATH=. python docs/make_frames.py`` (writes docs/images/procedural_tracks.png).
 """
@@ -20,8 +21,14 @@ SCALE = 3  # nearest-neighbour upscale of the 64x64 frames, for readability
 
 def track_strip(name: str) -> np.ndarray:
     env = ProceduralRacingEnv(name, batch_size=FRAMES_PER_TRACK, pixels=True)
-    distances = torch.arange(FRAMES_PER_TRACK, dtype=torch.float64) / FRAMES_PER_TRACK
-    obs = env.place_cars(distances * env.track.length_m + 40.0)
+    # The start straight, then the middle of the track's sharpest turns (in lap order).
+    segments = env.track.layout.segments
+    starts = torch.tensor([0.0] + [seg.length_m for seg in segments]).cumsum(0)[:-1]
+    turns = sorted(
+        range(len(segments)), key=lambda i: -segments[i].curvature * segments[i].length_m
+    )[: FRAMES_PER_TRACK - 1]
+    distances = [40.0] + [float(starts[i]) + segments[i].length_m / 2 for i in sorted(turns)]
+    obs = env.place_cars(torch.tensor(distances, dtype=torch.float64))
     frames = obs["pixels"].permute(0, 2, 3, 1).numpy()  # (F, H, W, 3)
     gap = np.full((frames.shape[1], 2, 3), 255, dtype=np.uint8)
     row = np.concatenate([np.concatenate([f, gap], axis=1) for f in frames], axis=1)

@@ -23,6 +23,7 @@ from torchrl_srl.envs.constants import (
 from torchrl_srl.envs.procedural.track import Track
 
 _EPS = 1e-9
+_MISS = 1e9  # added to the distance of a beam that misses an edge piece
 
 
 class RangeFinders:
@@ -82,7 +83,8 @@ class RangeFinders:
         t_line = (wx * ey - wy * ex) * inv
         lam = (wx * uy - wy * ux) * inv
         line_ok = ~parallel & (lam >= -1e-9) & (lam <= 1 + 1e-9) & (t_line > _EPS) & ~is_arc
-        best = torch.where(line_ok, t_line, math.inf)
+        # Misses get +_MISS instead of torch.where (slow on CPU); the range cap removes them.
+        best = t_line + (~line_ok) * _MISS
         # Arc edges: |o + t u - c| = radius, keeping roots on the arc's side of its chord.
         dx, dy = ox - cx, oy - cy
         half_b = ux * dx + uy * dy
@@ -92,6 +94,6 @@ class RangeFinders:
         for t in (-half_b - root, -half_b + root):
             qx, qy = ox + t * ux - ax, oy + t * uy - ay
             ok = arc_ok & (t > _EPS) & (side * (ex * qy - ey * qx) >= -1e-6)
-            best = torch.where(ok, torch.minimum(best, t), best)
+            best = torch.minimum(best, t + (~ok) * _MISS)
         reading = best.amin(-1).clamp(max=self.range_m)
         return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
