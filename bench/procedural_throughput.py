@@ -6,7 +6,9 @@ step's time goes at B=64 with pixels, and CarRacing-v3's steps/s (single process
 actions; it renders its 96x96 observation every step). The last line is the issue's target
 figure: ``procedural_b64_pixels/carracing=R`` (goal: R >= 150).
 
-Run: ``PYTHONPATH=. python bench/procedural_throughput.py`` (``--help`` for options). CarRacing
+Run: ``PYTHONPATH=. python bench/procedural_throughput.py`` (``--help`` for options). Rates are
+per second of this process's CPU time by default (``--clock wall`` for wall time), so that the
+figures hold on a machine shared with other jobs, as the project's 2-core VMs are. CarRacing
 needs ``gymnasium[box2d]`` (the ``bench`` extra); the script installs it with pip when it is
 missing, or says that it cannot.
 """
@@ -18,29 +20,46 @@ import importlib
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 import torch
 
 from torchrl_srl.envs.procedural import ProceduralRacingEnv, dynamics
 
 
-def best_rate(run, count: int, seconds: float, repeats: int) -> float:
-    """Best of ``repeats`` rates (count per second) of ``run()``, each timed for ~``seconds``.
+@dataclass(frozen=True)
+class Timing:
+    """How each figure is timed: the best of ``repeats`` runs of ~``seconds`` on ``clock``.
 
-    The best (not the mean) because other jobs share this machine: slow repeats measure them.
+    ``clock="cpu"`` counts this process's CPU time, ``"wall"`` wall time. On a quiet machine the
+    two agree (one thread); on a shared one, CPU time leaves out the time other jobs hold the
+    core, which wall time charges to whichever side of the ratio it happens to hit. The best
+    repeat, not the mean, for the same reason.
     """
+
+    seconds: float
+    repeats: int
+    clock: str
+
+
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+
+
+def best_rate(run, count: int, timing: Timing) -> float:
+    """Best rate (``count`` per second) of ``run()`` over the repeats of ``timing``."""
+    clock = CLOCKS[timing.clock]
     run()  # warm up
     best = 0.0
-    for _ in range(repeats):
-        n, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds:
+    for _ in range(timing.repeats):
+        n, start = 0, clock()
+        while clock() - start < timing.seconds:
             run()
             n += 1
-        best = max(best, n * count / (time.perf_counter() - start))
+        best = max(best, n * count / (clock() - start))
     return best
 
 
-def procedural_rate(batch: int, pixels: bool, seconds: float, repeats: int) -> float:
+def procedural_rate(batch: int, pixels: bool, timing: Timing) -> float:
     env = ProceduralRacingEnv("track1", batch_size=batch, pixels=pixels)
     env.set_seed(0)
     generator = torch.Generator().manual_seed(0)
@@ -53,10 +72,10 @@ def procedural_rate(batch: int, pixels: bool, seconds: float, repeats: int) -> f
         _, state["td"] = env.step_and_maybe_reset(td)
         state["i"] += 1
 
-    return best_rate(run, batch, seconds, repeats)
+    return best_rate(run, batch, timing)
 
 
-def breakdown(batch: int, seconds: float, repeats: int) -> list[tuple[str, float]]:
+def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
     """Milliseconds per env step at ``batch`` cars with pixels, by part."""
     env = ProceduralRacingEnv("track1", batch_size=batch, pixels=True)
     td = env.reset()
@@ -76,7 +95,7 @@ def breakdown(batch: int, seconds: float, repeats: int) -> list[tuple[str, float
         "camera": lambda: env.camera.render(car.x, car.y, car.heading, index),
         "whole env.step": lambda: env.step(td),
     }
-    times = [(name, 1e3 / best_rate(fn, 1, seconds, repeats)) for name, fn in parts.items()]
+    times = [(name, 1e3 / best_rate(fn, 1, timing)) for name, fn in parts.items()]
     accounted = sum(t for name, t in times[:-1])
     times.insert(-1, ("rest (reward, rules, TensorDict, EnvBase)", times[-1][1] - accounted))
     return times
@@ -107,7 +126,7 @@ def ensure_box2d(install: bool) -> str | None:
     return None
 
 
-def carracing_rate(seconds: float, repeats: int) -> float:
+def carracing_rate(timing: Timing) -> float:
     import gymnasium
 
     env = gymnasium.make("CarRacing-v3")
@@ -119,7 +138,7 @@ def carracing_rate(seconds: float, repeats: int) -> float:
         if terminated or truncated:
             env.reset()
 
-    rate = best_rate(run, 1, seconds, repeats)
+    rate = best_rate(run, 1, timing)
     env.close()
     return rate
 
@@ -127,6 +146,12 @@ def carracing_rate(seconds: float, repeats: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="cpu",
+        help="time by this process's CPU time (robust to other jobs) or by wall time",
+    )
     parser.add_argument("--seconds", type=float, default=1.5, help="time per repeat")
     parser.add_argument("--repeats", type=int, default=3, help="repeats per figure (best kept)")
     parser.add_argument(
@@ -142,9 +167,10 @@ def main() -> None:
     if args.threads < 1:
         parser.error(f"--threads must be >= 1, got {args.threads}")
     torch.set_num_threads(args.threads)
+    timing = Timing(args.seconds, args.repeats, args.clock)
     print(
         f"torch {torch.__version__}, {args.threads} thread(s); best of {args.repeats} x "
-        f"{args.seconds} s per figure"
+        f"{args.seconds} s of {args.clock} time per figure"
     )
 
     rates: dict[tuple[int, bool], float] = {}
@@ -152,11 +178,11 @@ def main() -> None:
     print(f"{'B':>5} {'no pixels':>12} {'pixels':>12}")
     for batch in args.batch_sizes:
         for pixels in (False, True):
-            rates[batch, pixels] = procedural_rate(batch, pixels, args.seconds, args.repeats)
+            rates[batch, pixels] = procedural_rate(batch, pixels, timing)
         print(f"{batch:>5} {rates[batch, False]:>12,.0f} {rates[batch, True]:>12,.0f}")
 
     print("\nWhere one env step goes (B=64, pixels), ms:")
-    for name, ms in breakdown(64, args.seconds / 3, args.repeats):
+    for name, ms in breakdown(64, Timing(args.seconds / 3, args.repeats, args.clock)):
         print(f"  {name:<42} {ms:7.3f}")
 
     reason = ensure_box2d(args.install)
@@ -164,10 +190,11 @@ def main() -> None:
         print(f"\nCarRacing-v3 baseline unavailable: {reason}")
         print("procedural_b64_pixels/carracing=unavailable")
         return
-    carracing = carracing_rate(args.seconds, args.repeats)
+    carracing = carracing_rate(timing)
     print(f"\nCarRacing-v3 (gymnasium, 1 process, random actions): {carracing:,.0f} steps/s")
+    # Both sides of the ratio are one thread and timed on the same clock in this run.
     if (64, True) not in rates:
-        rates[64, True] = procedural_rate(64, True, args.seconds, args.repeats)
+        rates[64, True] = procedural_rate(64, True, timing)
     print(f"procedural_b64_pixels/carracing={rates[64, True] / carracing:.1f}")
 
 

@@ -278,10 +278,12 @@ class Camera:
         below_split = torch.sign(rows - split).clamp_(min=0.0)
         below_bottom = torch.sign(rows - bottom).clamp_(min=0.0)
         # Above top: unchanged; top..split: upper part; split..bottom: lower part; below: unchanged.
-        out = torch.addcmul(band, below_top, self._obj_high - band)
-        out.add_(below_split, alpha=self._obj_low - self._obj_high)
-        out.addcmul_(below_bottom, band - self._obj_low)
-        colour[:, : rows.shape[0]] = out
+        # In place on the band (a view of colour), so both differences are taken first.
+        to_high = self._obj_high - band
+        from_low = (self._obj_high - self._obj_low) - to_high  # = band - low
+        band.addcmul_(below_top, to_high)
+        band.add_(below_split, alpha=self._obj_low - self._obj_high)
+        band.addcmul_(below_bottom, from_low)
         return colour
 
 
