@@ -225,7 +225,7 @@ class Camera:
         py = y32 + self._depth * sin_h + self._lateral * cos_h
         hint = index.view(-1, 1, 1)
         _, s_pt, d_pt, _ = self.track.project(
-            px, py, hint, self._depth_steps, iterations=2, with_index=False
+            px, py, hint, self._depth_steps, iterations=1, with_index=False
         )
         # One 2-D matmul (a batched one over (B, R) would be many tiny products).
         controls = torch.stack([s_pt, d_pt])  # (2, B, R, C)

@@ -23,7 +23,7 @@ from torchrl_srl.envs.constants import (
 from torchrl_srl.envs.procedural.track import Track
 
 _EPS = 1e-9
-_MISS = 1e9  # added to the distance of a beam that misses an edge piece
+_MISS = 1e9  # the distance read by a beam that misses an edge piece
 
 
 class RangeFinders:
@@ -69,31 +69,42 @@ class RangeFinders:
         # (9, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
         params = self._table.index_select(1, pieces.view(-1)).view(9, pieces.shape[0], 1, -1)
         ax, ay, bx, by, cx, cy, radius, side, arc_flag = params.unbind(0)
+        # Per (car, piece) terms in float64, relative to the car; only the (car, beam, piece)
+        # products run in float32. |c|^2 - r^2 is formed in float64 because it cancels badly for
+        # large radii.
+        ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
+        ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
+        ex, ey = bx - ox - ax, by - oy - ay
+        f32 = torch.float32
+        t_numerator = (ax * ey - ay * ex).to(f32)  # o + t u = a + lam e, o at the origin
+        chord_cross = (ex * ay - ey * ax).to(f32)
+        tolerance = (1e-3 * torch.sqrt(ex * ex + ey * ey)).to(f32)  # 1 mm past a piece's end
+        c_term = (cx * cx + cy * cy - radius * radius).to(f32)
+        ax, ay, ex, ey, cx, cy = (v.to(f32) for v in (ax, ay, ex, ey, cx, cy))
+        side = side.to(f32)
         is_arc = arc_flag > 0.5
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
-        ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
-        ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
-        ex, ey = bx - ax, by - ay
-        # Straight edges: solve o + t u = a + lam (b - a); a tiny tolerance at the ends, so that
-        # a beam through the joint of two pieces hits one of them.
-        wx, wy = ax - ox, ay - oy
+        ux = torch.cos(beam).to(f32).unsqueeze(-1)  # (B, n, 1)
+        uy = torch.sin(beam).to(f32).unsqueeze(-1)
+        # Straight edges; a small tolerance at the ends, so that a beam through the joint of two
+        # pieces hits one of them.
         denom = ux * ey - uy * ex
         parallel = denom.abs() < _EPS
         inv = 1.0 / (denom + parallel)
-        t_line = (wx * ey - wy * ex) * inv
-        lam = (wx * uy - wy * ux) * inv
-        line_ok = ~parallel & (lam >= -1e-9) & (lam <= 1 + 1e-9) & (t_line > _EPS) & ~is_arc
-        # Misses get +_MISS instead of torch.where (slow on CPU); the range cap removes them.
-        best = t_line + (~line_ok) * _MISS
-        # Arc edges: |o + t u - c| = radius, keeping roots on the arc's side of its chord.
-        dx, dy = ox - cx, oy - cy
-        half_b = ux * dx + uy * dy
-        disc = half_b * half_b - (dx * dx + dy * dy - radius * radius)
+        t_line = t_numerator * inv
+        lam = (ax * uy - ay * ux) * inv
+        line_ok = ~parallel & (lam >= -1e-6) & (lam <= 1 + 1e-6) & (t_line > _EPS) & ~is_arc
+        # Misses read _MISS (the range cap removes it), by arithmetic: torch.where is slow on CPU.
+        best = t_line * line_ok + (~line_ok) * _MISS
+        # Arc edges: |t u - c| = radius; a root is on the arc if it lies on the arc's side of the
+        # chord: side * cross(e, t u - a) = side * (-t denom - chord_cross) >= -tolerance.
+        half_b = -(ux * cx + uy * cy)
+        disc = half_b * half_b - c_term
         root = torch.sqrt(disc.clamp(min=0.0))
         arc_ok = is_arc & (disc >= 0)
         for t in (-half_b - root, -half_b + root):
-            qx, qy = ox + t * ux - ax, oy + t * uy - ay
-            ok = arc_ok & (t > _EPS) & (side * (ex * qy - ey * qx) >= -1e-6)
-            best = torch.minimum(best, t + (~ok) * _MISS)
+            on_arc = side * (-t * denom - chord_cross) >= -tolerance
+            ok = arc_ok & (t > _EPS) & on_arc
+            best = torch.minimum(best, t * ok + (~ok) * _MISS)
         reading = best.amin(-1).clamp(max=self.range_m)
-        return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
+        return torch.where(on_road.unsqueeze(-1), reading.to(x.dtype), TRACK_OFF_VALUE)
