@@ -87,9 +87,7 @@ def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
     on_road = torch.ones(batch, dtype=torch.bool)
     index = track.project(car.x, car.y, env._index)[0]
     parts = {
-        "dynamics (5 substeps)": lambda: dynamics.step(
-            car, steer, accel, on_road, env.car_params, 0.02, env.frame_skip
-        ),
+        "dynamics": lambda: dynamics.step(car, steer, accel, on_road, env.car_params, env.dt_s),
         "projection onto the track": lambda: track.project(car.x, car.y, env._index),
         "range finders": lambda: env.range_finders(car.x, car.y, car.heading, index, on_road),
         "camera": lambda: env.camera.render(car.x, car.y, car.heading, index),

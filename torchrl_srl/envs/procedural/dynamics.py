@@ -1,6 +1,8 @@
 """Car dynamics: a bicycle model with understeer, grip limits, engine and brakes, batched over cars.
 
-The model (all per car, integrated with explicit Euler steps of ``ROBOT_PERIOD_S``):
+The model (all per car; an env step's duration is integrated in equal explicit Euler substeps of
+at most ``CarParams.max_substep_s``, 0.05 s: the model has no dynamics faster than its 0.08 s yaw
+lag, and the wheels relax analytically, so finer substeps only cost time):
 
 - Longitudinal: the throttle gives a drive force limited by the engine (``max_drive_force_n``, and
   ``power_w / v`` at speed) and by the rear tyres' grip; the brakes a force limited by the grip of
@@ -50,6 +52,7 @@ class CarParams:
     understeer_speed_mps: float = 25.0
     yaw_time_constant_s: float = 0.08
     wheel_time_constant_s: float = 0.05
+    max_substep_s: float = 0.05
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -98,15 +101,16 @@ def step(
     accel_brake: torch.Tensor,
     on_road: torch.Tensor,
     params: CarParams,
-    dt_s: float,
-    substeps: int,
+    duration_s: float,
 ) -> CarState:
-    """Advance all cars by ``substeps`` Euler steps of ``dt_s`` with constant controls.
+    """Advance all cars by ``duration_s`` with constant controls.
 
     ``steer`` in [-1, 1] (positive left), ``accel_brake`` in [-1, 1] (positive throttle, negative
     brake), ``on_road`` bool (B,): the surface under each car, held for the whole step.
     """
     p = params
+    substeps = max(1, math.ceil(duration_s / p.max_substep_s - 1e-9))
+    dt_s = duration_s / substeps
     x, y, heading, v, r = state.x, state.y, state.heading, state.speed_mps, state.yaw_rate
     dtype = x.dtype
     throttle = accel_brake.to(dtype).clamp(min=0.0)
@@ -120,7 +124,7 @@ def step(
     tan_delta = torch.tan(steer.to(dtype) * p.max_steer_rad)
     yaw_gain = dt_s / p.yaw_time_constant_s
     inv_mass = 1.0 / p.mass_kg
-    # Speed-independent parts, hoisted out of the substep loop (it runs frame_skip times).
+    # Speed-independent parts, hoisted out of the substep loop.
     fixed_accel = -(brake_n + p.rolling_resistance_n) * inv_mass
     grip_sq = grip_accel * grip_accel
     min_lateral_sq = 0.09 * grip_sq  # at least 30% of the grip is left for cornering

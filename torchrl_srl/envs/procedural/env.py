@@ -72,7 +72,7 @@ class ProceduralRacingEnv(EnvBase):
     the step limit. Partial resets through ``"_reset"`` re-draw only the cars being reset.
     """
 
-    # frame_skip is implemented here (the dynamics integrate frame_skip robot periods per step);
+    # frame_skip is implemented here (each step integrates frame_skip robot periods of dynamics);
     # without this flag EnvBase's metaclass would wrap the env in a FrameSkipTransform that
     # repeats every step frame_skip times.
     _has_frame_skip = True
@@ -159,13 +159,7 @@ class ProceduralRacingEnv(EnvBase):
         steer, accel_brake = decode_action(action)
         on_road = self._on_road
         self._car = dynamics.step(
-            self._car,
-            steer,
-            accel_brake,
-            on_road,
-            self.car_params,
-            ROBOT_PERIOD_S,
-            self.frame_skip,
+            self._car, steer, accel_brake, on_road, self.car_params, self.dt_s
         )
         s_before = self._s
         out = self._observe(with_reward=True)
