@@ -1,0 +1,67 @@
+# Settings shared by every recipe. Each value of the paper's appendix appears once, with its source.
+method: alt              # rl | sim | alt (eq. 2 / eq. 9 / eq. 10-11), set by each recipe
+seed: 0
+device: cpu
+# torch intra-op threads. On the 2-vCPU dev VMs 1 thread is steadier for the small ops of RL
+# (replay indexing, MLPs stall ~8 ms with 2) while 2 threads speed up the pixel conv; measured
+# by bench/update_cost.py. A config value, never a hidden global.
+threads: 1
+run_dir: null            # null: Hydra's output directory (runs/<recipe>/<date>/<time>)
+resume: null             # a run directory: continue that run from its latest checkpoint
+
+env:
+  backend: procedural    # procedural (the stand-in, no install needed) | torcs (real TORCS)
+  train_track: track1    # paper §IV: train on one of four tracks ...
+  test_tracks: [track2, track3, track4]  # ... and test on the other three
+  modalities: [pixels, track, car]       # §IV: o^RGB, o^T, o^C
+  num_envs: 1            # cars collected in parallel; the update-to-data ratio stays K/k
+  frame_skip: 5          # torchrl_srl.envs.constants.DEFAULT_FRAME_SKIP: 0.1 s per env step
+  grace_period_s: 5.0    # §IV "when the car stops after an initial grace period" (ours: 5 s)
+  stop_speed_mps: 0.5    # ours: below this speed the car counts as stopped
+  max_episode_steps: 2000  # ours: truncation (bootstrapped), a lap takes ~700-1500 steps
+
+model:
+  embedding_dim: 30      # §IV: 30-d shared state representation
+
+srl:
+  # §IV: both o^RGB and o^T auto-encoded, reward prediction, slowness, diversity, inverse and
+  # forward dynamics. Terms whose modality the env lacks are dropped.
+  terms: [autoencoding_pixels, autoencoding_track, reward_prediction, slowness, diversity,
+          inverse_dynamics, forward_dynamics]
+  probe: []              # terms whose heads train without shaping the encoder (diagnostics)
+  # c_i of eq. (9)/(10): "auto" calibrates them at the first update so the gradient 2-norms
+  # w.r.t. the embedding are of the same order (§III-A); or give a mapping term -> value.
+  coefs: auto
+  srl_coef: 0.5          # c_SRL, §V: 0.5 for both sim and alt
+  # c_Qfix of eq. (10): "auto" makes its embedding-gradient norm similar to the RL term's (§V);
+  # 0 is the paper's "alt without Q-fix".
+  qfix_coef: auto
+  alt_phase_updates: 256 # ours: most updates per alt phase (bounds the pre-drawn experiences)
+
+rl:
+  gamma: 0.95            # appendix: discount factor
+  epsilon: 0.15          # appendix: epsilon-greedy during training
+  target_update_interval: 500  # ours: RL updates between target refreshes (paper: "periodically")
+
+optim:
+  lr: 3.0e-4             # appendix: Adam learning rate
+  betas: [0.9, 0.999]    # appendix: Adam beta_1, beta_2
+  max_grad_norm: null
+
+buffer:
+  capacity: 20000        # appendix: replay capacity 2 * 10^4
+  batch_size: 16         # appendix: k = 16
+  sample_reuse: 16       # appendix: K = 16 (each experience sampled 16 times in expectation)
+  min_size: 256          # ours: no update before this many transitions are stored
+
+eval:
+  interval_steps: 10000  # Fig. 3: every 10^4 env steps ...
+  steps: 2000            # appendix: ... 2000 env steps on each test track ...
+  epsilon: 0.05          # appendix: ... with epsilon = 0.05
+
+checkpoint:
+  interval_steps: 10000
+  include_replay_buffer: true
+
+logger:
+  progress_bar: true

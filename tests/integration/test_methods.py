@@ -1,0 +1,82 @@
+from collections import defaultdict
+
+import pytest
+import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+from torchrl_srl.envs.procedural import ProceduralRacingEnv
+from torchrl_srl.integration.methods import Updater
+from torchrl_srl.modules import make_srl_model
+
+MODALITIES = ("track", "car")
+TERMS = [
+    "autoencoding_track",
+    "reward_prediction",
+    "slowness",
+    "diversity",
+    "inverse_dynamics",
+    "forward_dynamics",
+]
+
+
+@pytest.fixture(scope="module")
+def replay():
+    env = ProceduralRacingEnv("track1", batch_size=4, pixels=False)
+    env.set_seed(0)
+    rollout = env.rollout(100, break_when_any_done=False)
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(1000))
+    buffer.extend(rollout.reshape(-1))
+    return buffer
+
+
+def _updater(qfix_coef, seed=0):
+    torch.manual_seed(seed)
+    model = make_srl_model(MODALITIES)
+    # A strong SRL pull, so that the representation (and with it Q) visibly moves.
+    return Updater(model, "alt", terms=TERMS, srl_coef=5.0, qfix_coef=qfix_coef, lr=3e-3)
+
+
+def _q_values(updater, experiences):
+    with torch.no_grad():
+        return updater.model.q_network(experiences.exclude("embedding").clone())["action_value"]
+
+
+def test_alt_srl_phase_changes_q_values_much_less_with_qfix(replay):
+    torch.manual_seed(1)
+    experiences = replay.sample(32 * 16)
+    changes = {}
+    for qfix_coef in (0.0, 10.0):
+        updater = _updater(qfix_coef)
+        before = _q_values(updater, experiences)
+        updater.srl_phase(experiences.clone(), 16, defaultdict(list))
+        changes[qfix_coef] = (_q_values(updater, experiences) - before).abs().mean().item()
+    assert changes[10.0] < 0.25 * changes[0.0], changes
+
+
+def test_alt_rl_phase_uses_the_pre_drawn_batches(replay):
+    updater = _updater(1.0)
+    seen = defaultdict(list)
+    for name in ("srl_phase_loss", "rl_loss"):
+        loss = getattr(updater, name)
+        original = loss.forward
+
+        def recording(td, _original=original, _name=name):
+            seen[_name].append(td["index"].clone())
+            return _original(td)
+
+        loss.forward = recording
+    updater.run(replay, num_updates=5, batch_size=16)
+    assert len(seen["srl_phase_loss"]) == len(seen["rl_loss"]) == 5
+    for srl_batch, rl_batch in zip(seen["srl_phase_loss"], seen["rl_loss"], strict=True):
+        assert torch.equal(srl_batch, rl_batch)
+    assert updater.num_updates == 10  # 5 SRL updates, then 5 RL updates
+
+
+def test_unknown_method_and_bad_settings_are_named():
+    model = make_srl_model(MODALITIES)
+    with pytest.raises(ValueError, match="unknown method 'dqn'"):
+        Updater(model, "dqn")
+    with pytest.raises(ValueError, match="target_update_interval"):
+        Updater(model, "rl", target_update_interval=0)
+    with pytest.raises(ValueError, match="needs at least one SRL term"):
+        Updater(model, "sim")

@@ -1,0 +1,85 @@
+"""Building the pieces a run wires together: environments (either backend) and exploration."""
+
+from __future__ import annotations
+
+import functools
+import logging
+
+import torch
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from torchrl.envs import EnvBase, SerialEnv
+from torchrl.modules import EGreedyModule
+
+from torchrl_srl.envs.constants import OBSERVATION_KEYS
+from torchrl_srl.envs.rules import TerminationRules
+
+log = logging.getLogger(__name__)
+
+BACKENDS = ("procedural", "torcs")
+
+
+def make_env(
+    backend: str,
+    track: str,
+    *,
+    num_envs: int = 1,
+    modalities: tuple[str, ...] = OBSERVATION_KEYS,
+    frame_skip: int,
+    rules: TerminationRules,
+    device: str | torch.device = "cpu",
+    seed: int | None = None,
+) -> EnvBase:
+    """``num_envs`` cars on ``track`` with the ``procedural`` stand-in or real ``torcs``.
+
+    The stand-in batches its cars in one env (``batch_size=num_envs``); TORCS runs one simulator
+    per car (a ``SerialEnv`` of ``TorcsEnv`` when ``num_envs > 1``).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown env backend {backend!r}: expected one of {BACKENDS}")
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+        raise ValueError(f"env.num_envs must be a positive int, got {num_envs!r}")
+    if backend == "procedural":
+        from torchrl_srl.envs.procedural import ProceduralRacingEnv
+
+        env = ProceduralRacingEnv(
+            track,
+            batch_size=num_envs,
+            pixels="pixels" in modalities,
+            device=device,
+            frame_skip=frame_skip,
+            rules=rules,
+        )
+    else:
+        from torchrl_srl.envs.torcs import TorcsEnv
+
+        make_one = functools.partial(
+            TorcsEnv, track, frame_skip=frame_skip, rules=rules, device=device
+        )
+        env = make_one() if num_envs == 1 else SerialEnv(num_envs, make_one)
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def available_modalities(env: EnvBase, wanted: tuple[str, ...]) -> tuple[str, ...]:
+    """The modalities of ``wanted`` that ``env`` observes; names the missing ones in the log."""
+    present = set(env.observation_spec.keys())
+    kept = tuple(m for m in wanted if m in present)
+    missing = [m for m in wanted if m not in present]
+    if missing:
+        log.warning(
+            "env %s does not observe %s; the model uses %s", type(env).__name__, missing, kept
+        )
+    if not kept:
+        raise ValueError(f"env observes none of the modalities {wanted} (it has {sorted(present)})")
+    return kept
+
+
+def make_exploration_policy(
+    q_network: TensorDictModuleBase, action_spec, epsilon: float
+) -> TensorDictSequential:
+    """Epsilon-greedy with a constant epsilon (the paper anneals nothing: 0.15 while training)."""
+    if not 0.0 <= epsilon <= 1.0:
+        raise ValueError(f"epsilon must be in [0, 1], got {epsilon!r}")
+    greedy = EGreedyModule(action_spec, eps_init=epsilon, eps_end=epsilon, annealing_num_steps=1)
+    return TensorDictSequential(q_network, greedy)

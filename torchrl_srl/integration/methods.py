@@ -1,0 +1,273 @@
+"""The integration methods of §III as update schedules over one shared model and optimiser.
+
+- ``rl``: double-DQN updates on eq. (2).
+- ``sim``: one optimiser step per batch on eq. (9): L_RL + c_SRL sum_i c_i L_SRL_i.
+- ``alt``: pre-draw the batches of a phase, snapshot their Q-values (Q^i), run the SRL phase on
+  eq. (10): c_Qfix L_Qfix + c_SRL sum_i c_i L_SRL_i, then the same number of RL updates on eq. (2)
+  with the same batches. ``c_Qfix = 0`` is the paper's "alt without Q-fix".
+- ``srl_only`` / ``srl_rl``: updates on the SRL terms alone, or on eq. (9), for pre-training on a
+  fixed dataset (§V "Pre-training").
+
+Every method runs ``num_updates`` batch updates when :meth:`Updater.run` is called (``alt`` runs
+that many SRL updates and as many RL updates); :class:`~torchrl_srl.integration.UpdateSchedule`
+decides how many. The target network is hard-updated every ``target_update_interval`` RL
+updates (the paper only says "periodically").
+"""
+
+from __future__ import annotations
+
+import copy
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.objectives import HardUpdate
+
+from torchrl_srl.modules import SRLModel
+from torchrl_srl.objectives import (
+    QFixLoss,
+    SRLLoss,
+    make_dqn_loss,
+    make_srl_terms,
+    sum_losses,
+    unique_parameters,
+)
+
+METHODS = ("rl", "sim", "alt", "srl_only", "srl_rl")
+
+
+class Updater:
+    """Owns the losses, the one Adam optimiser and the target updater of an agent.
+
+    Args:
+        model: the agent's :class:`~torchrl_srl.modules.SRLModel`.
+        method: one of :data:`METHODS`.
+        terms: SRL term names (``make_srl_terms``); ``probe``: those built probe-only.
+        coefs: c_i per term; srl_coef: c_SRL; qfix_coef: c_Qfix (``alt`` only).
+        gamma: discount; lr, betas: Adam; max_grad_norm: optional clipping.
+        target_update_interval: RL updates between hard target refreshes.
+        alt_phase_updates: most updates per ``alt`` phase; a longer run alternates several
+            phases, so that pre-drawn experiences stay bounded in memory.
+        trainable: ``"all"`` or ``"q_head"`` (the representation fixed: only the RL decoder
+            learns, §V "SR fixed").
+    """
+
+    def __init__(
+        self,
+        model: SRLModel,
+        method: str,
+        *,
+        terms: Sequence[str] = (),
+        probe: Iterable[str] = (),
+        coefs: Mapping[str, float] | None = None,
+        srl_coef: float = 0.5,
+        qfix_coef: float = 1.0,
+        gamma: float = 0.95,
+        lr: float = 3e-4,
+        betas: tuple[float, float] = (0.9, 0.999),
+        max_grad_norm: float | None = None,
+        target_update_interval: int = 500,
+        alt_phase_updates: int = 256,
+        trainable: str = "all",
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}: expected one of {METHODS}")
+        if method != "rl" and not terms:
+            raise ValueError(f"method {method!r} needs at least one SRL term, got terms={terms!r}")
+        if trainable not in ("all", "q_head"):
+            raise ValueError(f"trainable must be 'all' or 'q_head', got {trainable!r}")
+        for name, value, low in (
+            ("target_update_interval", target_update_interval, 1),
+            ("alt_phase_updates", alt_phase_updates, 1),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
+        if qfix_coef < 0 or srl_coef < 0:
+            raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
+        self.model = model
+        self.method = method
+        self._settings = dict(
+            terms=tuple(terms),
+            probe=tuple(probe),
+            coefs=coefs,
+            srl_coef=srl_coef,
+            qfix_coef=qfix_coef,
+            gamma=gamma,
+            lr=lr,
+            betas=betas,
+            max_grad_norm=max_grad_norm,
+            target_update_interval=target_update_interval,
+            alt_phase_updates=alt_phase_updates,
+            trainable=trainable,
+        )
+        self.alt_phase_updates = alt_phase_updates
+        self.max_grad_norm = max_grad_norm
+        self.dqn = make_dqn_loss(model, gamma=gamma)
+        self.target_updater = HardUpdate(
+            self.dqn, value_network_update_interval=target_update_interval
+        )
+        srl_terms = make_srl_terms(model, terms, probe=probe) if terms else {}
+        encoder = model.transition_encoder
+        # The RL term alone (rl, the RL phase of alt): SRLLoss embeds the batch once and lets the
+        # Q-network reuse the embedding; the TD target re-encodes next observations with the
+        # target encoder, so no gradient leaks through ("next", "embedding").
+        self.rl_loss = SRLLoss(encoder, {}, rl_loss=self.dqn)
+        self.sim_loss = SRLLoss(
+            encoder, srl_terms, coefs=coefs, srl_coef=srl_coef, rl_loss=self.dqn
+        )
+        self.qfix = QFixLoss(model.q_network)
+        self.srl_phase_loss = SRLLoss(
+            encoder,
+            srl_terms,
+            coefs=coefs,
+            srl_coef=srl_coef,
+            qfix=self.qfix,
+            qfix_coef=qfix_coef,
+        )
+        # Pre-training on the SRL terms alone: c_SRL only trades SRL against RL, so it is 1 here.
+        self.srl_only_loss = (
+            SRLLoss(encoder, srl_terms, coefs=coefs, srl_coef=1.0) if srl_terms else None
+        )
+        if trainable == "q_head":
+            for parameter in model.encoder.parameters():
+                parameter.requires_grad_(False)
+        parameters = [
+            p
+            for p in unique_parameters(self.sim_loss, self.srl_phase_loss, self.rl_loss)
+            if p.requires_grad
+        ]
+        self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas)
+        self.num_updates = 0  # gradient steps taken, all phases
+
+    # -- state ------------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {
+            "model": self.model.state_dict(),
+            # DQNLoss holds the target encoder + Q head as target_value_network_params.
+            "dqn": self.dqn.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "coefs": self.sim_loss.coefs(),
+            "srl_coef": float(self.sim_loss.srl_coef),
+            "qfix_coef": float(self.srl_phase_loss.qfix_coef),
+            "target_updater_counter": self.target_updater.counter,
+            "num_updates": self.num_updates,
+        }
+
+    def load_state_dict(self, state: Mapping) -> None:
+        self.model.load_state_dict(state["model"])
+        self.dqn.load_state_dict(state["dqn"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.set_coefs(state["coefs"], qfix_coef=state["qfix_coef"])
+        self.target_updater.counter = state["target_updater_counter"]
+        self.num_updates = state["num_updates"]
+
+    def set_coefs(self, coefs: Mapping[str, float], *, qfix_coef: float | None = None) -> None:
+        """Set c_i on every composite loss (they share the terms, not the coefficient buffers)."""
+        for loss in (self.sim_loss, self.srl_phase_loss, self.srl_only_loss):
+            if coefs and loss is not None:
+                loss.set_coefs(**coefs)
+        if qfix_coef is not None:
+            self.srl_phase_loss.qfix_coef = float(qfix_coef)
+
+    def replica(self) -> Updater:
+        """A fresh updater of the same method and coefficients on a deep copy of the model.
+
+        The copy shares nothing with this one, so probing it (calibration) leaves this agent
+        untouched. Its optimiser state starts empty.
+        """
+        clone = Updater(copy.deepcopy(self.model), self.method, **self._settings)
+        clone.set_coefs(self.sim_loss.coefs(), qfix_coef=float(self.srl_phase_loss.qfix_coef))
+        clone.dqn.load_state_dict(self.dqn.state_dict())
+        return clone
+
+    # -- updates ------------------------------------------------------------------------------
+    def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
+        """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries."""
+        losses = loss_module(batch)
+        total = sum_losses(losses)
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        if self.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(
+                self.optimizer.param_groups[0]["params"], self.max_grad_norm
+            )
+        self.optimizer.step()
+        self.num_updates += 1
+        for key, value in losses.items():
+            metrics[key].append(value.detach())
+
+    def rl_phase(self, batches: Sequence[TensorDictBase], metrics: dict) -> None:
+        for batch in batches:
+            self.step(self.rl_loss, batch, metrics)
+            self.target_updater.step()
+
+    def srl_phase(self, experiences: TensorDictBase, batch_size: int, metrics: dict) -> list:
+        """Snapshot Q^i on ``experiences``, then one eq. (10) update per batch of them.
+
+        Returns the batches, for the RL phase that follows on the same experiences.
+        """
+        self.qfix.snapshot_(experiences)
+        batches = list(experiences.split(batch_size))
+        for batch in batches:
+            self.step(self.srl_phase_loss, batch, metrics)
+        return batches
+
+    def run(self, replay_buffer, num_updates: int, batch_size: int) -> dict[str, float]:
+        """``num_updates`` updates of this method on batches of ``batch_size`` from replay.
+
+        Returns the mean of every logged loss entry over the updates.
+        """
+        metrics: dict[str, list] = defaultdict(list)
+        if num_updates <= 0:
+            return {}
+        if self.method == "alt":
+            remaining = num_updates
+            while remaining > 0:
+                phase = min(remaining, self.alt_phase_updates)
+                experiences = replay_buffer.sample(phase * batch_size)
+                batches = self.srl_phase(experiences, batch_size, metrics)
+                self.rl_phase(batches, metrics)
+                remaining -= phase
+        else:
+            loss_module = {
+                "rl": self.rl_loss,
+                "sim": self.sim_loss,
+                "srl_only": self.srl_only_loss,
+                "srl_rl": self.sim_loss,
+            }[self.method]
+            for _ in range(num_updates):
+                self.step(loss_module, replay_buffer.sample(batch_size), metrics)
+                if self.method in ("rl", "sim", "srl_rl"):
+                    self.target_updater.step()
+        return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
+
+
+def _embedding_gradient_norm(loss: torch.Tensor, embeddings: Sequence[torch.Tensor]) -> float:
+    grads = torch.autograd.grad(loss, embeddings, retain_graph=True, allow_unused=True)
+    return float(sum(g.pow(2).sum() for g in grads if g is not None) ** 0.5)
+
+
+def calibrate_qfix_coef(
+    updater: Updater, experiences: TensorDictBase, batch_size: int
+) -> tuple[float, float, float]:
+    """c_Qfix such that its embedding-gradient 2-norm is similar to the RL term's (§V).
+
+    Right after a snapshot L_Qfix and its gradient are zero, so the norm is measured where it
+    matters: on a copy of the agent, after one SRL phase on ``experiences`` without Q-fix (the
+    drift Q-fix has to counter). The real agent is untouched. Returns (c_Qfix, ||dL_RL/ds||,
+    ||dL_Qfix/ds||), the norms averaged over the phase's batches.
+    """
+    probe = updater.replica()
+    probe.set_coefs({}, qfix_coef=0.0)
+    batches = probe.srl_phase(experiences, batch_size, defaultdict(list))
+    rl_norm = qfix_norm = 0.0
+    for batch in batches:
+        td = batch.copy()
+        probe.model.transition_encoder(td)
+        embeddings = [td.get(k) for k in probe.model.transition_encoder.out_keys]
+        rl_norm += _embedding_gradient_norm(sum_losses(probe.dqn(td.copy())), embeddings)
+        qfix_norm += _embedding_gradient_norm(sum_losses(probe.qfix(td)), embeddings)
+    if qfix_norm == 0.0:
+        raise ValueError("the SRL phase left the Q-values unchanged: cannot calibrate c_Qfix")
+    return rl_norm / qfix_norm, rl_norm / len(batches), qfix_norm / len(batches)

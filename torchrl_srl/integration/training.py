@@ -1,0 +1,331 @@
+"""One training run of the paper's protocol (§III-IV): collect, store, update, evaluate, save.
+
+:func:`train` is what every recipe calls with its Hydra config. In order: after each collected
+chunk (``env.num_envs`` complete episodes, i.e. the paper's "after each episode" for one car)
+the transitions enter the replay buffer, and :class:`~torchrl_srl.integration.UpdateSchedule`
+decides the number of updates (K * N_new / k), which the method's
+:class:`~torchrl_srl.integration.methods.Updater` runs. Every ``eval.interval_steps`` env steps
+the best parameters so far are evaluated on the test tracks; every ``checkpoint.interval_steps``
+the run is checkpointed. ``resume=<run dir>`` continues a killed run from its latest checkpoint.
+
+The run directory holds ``config.yaml`` (the resolved config), ``tb/`` (TensorBoard),
+``episodes.jsonl`` and ``eval.jsonl`` (the records :func:`~torchrl_srl.integration.track_scales`
+aggregates) and ``checkpoints/``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.record.loggers import TensorboardLogger
+from tqdm import tqdm
+
+from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.integration.checkpoint import Checkpointer
+from torchrl_srl.integration.evaluation import BestParameters, Evaluator
+from torchrl_srl.integration.factory import (
+    available_modalities,
+    make_env,
+    make_exploration_policy,
+)
+from torchrl_srl.integration.methods import Updater, calibrate_qfix_coef
+from torchrl_srl.integration.schedule import UpdateSchedule
+from torchrl_srl.modules import make_srl_model
+from torchrl_srl.objectives import calibrate_coefficients
+
+log = logging.getLogger(__name__)
+
+TRAINING_METHODS = ("rl", "sim", "alt")
+#: Policy outputs the collector writes; stale as soon as the networks change, so not stored.
+_POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value")
+
+
+def validate_config(cfg: DictConfig) -> None:
+    """Fail fast, naming the bad value, before anything is built or collected."""
+    if cfg.method not in TRAINING_METHODS:
+        raise ValueError(f"unknown method {cfg.method!r}: expected one of {TRAINING_METHODS}")
+    positive_ints = {
+        "total_steps": cfg.total_steps,
+        "threads": cfg.threads,
+        "buffer.capacity": cfg.buffer.capacity,
+        "buffer.batch_size": cfg.buffer.batch_size,
+        "eval.interval_steps": cfg.eval.interval_steps,
+        "eval.steps": cfg.eval.steps,
+        "checkpoint.interval_steps": cfg.checkpoint.interval_steps,
+    }
+    for name, value in positive_ints.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be a positive int, got {value!r}")
+    reuse = cfg.buffer.sample_reuse
+    if isinstance(reuse, bool) or not isinstance(reuse, int | float) or not reuse > 0:
+        raise ValueError(f"buffer.sample_reuse must be a positive number, got {reuse!r}")
+    if cfg.buffer.min_size < cfg.buffer.batch_size:
+        raise ValueError(
+            f"buffer.min_size ({cfg.buffer.min_size}) must be >= buffer.batch_size "
+            f"({cfg.buffer.batch_size})"
+        )
+    for name in ("coefs", "qfix_coef"):
+        value = cfg.srl[name]
+        if isinstance(value, str) and value != "auto":
+            raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
+    if cfg.env.train_track in cfg.env.test_tracks:
+        raise ValueError(
+            f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
+            f"{list(cfg.env.test_tracks)}: the protocol tests on tracks the agent never saw"
+        )
+
+
+def _rules(cfg: DictConfig) -> TerminationRules:
+    return TerminationRules(
+        grace_period_s=cfg.env.grace_period_s,
+        stop_speed_mps=cfg.env.stop_speed_mps,
+        max_episode_steps=cfg.env.max_episode_steps,
+    )
+
+
+def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
+    """Mean reward and length of each complete episode in a collected chunk."""
+    traj_ids = batch.get(("collector", "traj_ids"))
+    rewards = batch.get(("next", "reward")).reshape(traj_ids.shape)
+    records = []
+    for traj in traj_ids.unique(sorted=True).tolist():
+        mask = traj_ids == traj
+        records.append(
+            {
+                "env_steps": env_steps,
+                "length": int(mask.sum()),
+                "mean_reward": rewards[mask].mean().item(),
+                "total_reward": rewards[mask].sum().item(),
+            }
+        )
+    return records
+
+
+def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
+    """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
+    if cfg.resume:
+        run_dir = Path(cfg.resume)
+        saved = run_dir / "config.yaml"
+        if not saved.exists():
+            raise FileNotFoundError(f"resume={cfg.resume!r}: no config.yaml in that run directory")
+        cfg = OmegaConf.load(saved)
+        log.info("resuming %s with its saved config", run_dir)
+    validate_config(cfg)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    OmegaConf.save(cfg, run_dir / "config.yaml", resolve=True)
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+
+    # --- environments (unknown tracks and backends fail here, before any collection) ---------
+    rules = _rules(cfg)
+    env_kwargs = dict(
+        backend=cfg.env.backend,
+        frame_skip=cfg.env.frame_skip,
+        rules=rules,
+        device=cfg.device,
+    )
+    env = make_env(
+        track=cfg.env.train_track,
+        num_envs=cfg.env.num_envs,
+        modalities=tuple(cfg.env.modalities),
+        seed=cfg.seed,
+        **env_kwargs,
+    )
+    modalities = available_modalities(env, tuple(cfg.env.modalities))
+
+    # --- model, losses, optimiser -------------------------------------------------------------
+    model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
+    terms = [] if cfg.method == "rl" else _present_terms(cfg.srl.terms, model)
+    coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
+    qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
+    updater = Updater(
+        model,
+        cfg.method,
+        terms=terms,
+        probe=[t for t in cfg.srl.probe if t in terms],
+        coefs=coefs,
+        srl_coef=cfg.srl.srl_coef,
+        qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
+        gamma=cfg.rl.gamma,
+        lr=cfg.optim.lr,
+        betas=tuple(cfg.optim.betas),
+        max_grad_norm=cfg.optim.max_grad_norm,
+        target_update_interval=cfg.rl.target_update_interval,
+        alt_phase_updates=cfg.srl.alt_phase_updates,
+    )
+    schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
+    replay_buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer.capacity))
+    explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
+    evaluator = Evaluator(
+        model,
+        lambda track: make_env(track=track, num_envs=1, modalities=modalities, **env_kwargs),
+        list(cfg.env.test_tracks),
+        steps=cfg.eval.steps,
+        epsilon=cfg.eval.epsilon,
+    )
+    best = BestParameters()
+    counters = dict(
+        env_steps=0,
+        episodes=0,
+        calibrated=cfg.method == "rl" or (coefs is not None and not qfix_auto),
+        next_eval=cfg.eval.interval_steps,
+        next_checkpoint=cfg.checkpoint.interval_steps,
+    )
+    checkpointer = Checkpointer(
+        run_dir,
+        {"updater": updater, "schedule": schedule, "best": best},
+        replay_buffer=replay_buffer,
+        include_replay_buffer=cfg.checkpoint.include_replay_buffer,
+    )
+    if cfg.resume:
+        counters.update(checkpointer.load())
+        log.info("resumed at %d env steps, %d updates", counters["env_steps"], updater.num_updates)
+
+    logger = TensorboardLogger(exp_name="", log_dir=str(run_dir / "tb"))
+    collector = Collector(
+        env,
+        explore,
+        frames_per_batch=cfg.env.num_envs,  # polling granularity; chunks are whole episodes
+        total_frames=-1,
+        trajs_per_batch=cfg.env.num_envs,
+        traj_format="cat",
+        auto_register_policy_transforms=False,
+    )
+    progress = tqdm(
+        total=cfg.total_steps,
+        initial=counters["env_steps"],
+        unit="step",
+        disable=not cfg.logger.progress_bar,
+        dynamic_ncols=True,
+    )
+    try:
+        collect_start = time.perf_counter()
+        for batch in collector:
+            remaining = cfg.total_steps - counters["env_steps"]
+            batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
+            collect_s = time.perf_counter() - collect_start
+            replay_buffer.extend(batch)
+            counters["env_steps"] += batch.numel()
+            progress.update(batch.numel())
+            step = counters["env_steps"]
+            _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
+
+            update_start = time.perf_counter()
+            # Transitions count towards updates once the first buffer.min_size are stored, so
+            # the total is K * (total_steps - min_size) / k whatever the episode boundaries.
+            counted = step - max(cfg.buffer.min_size, step - batch.numel())
+            owed = schedule.updates_for(max(counted, 0))
+            metrics = {}
+            if owed:
+                if not counters["calibrated"]:
+                    _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step)
+                    counters["calibrated"] = True
+                metrics = updater.run(replay_buffer, owed, cfg.buffer.batch_size)
+            update_s = time.perf_counter() - update_start
+            for key, value in metrics.items():
+                logger.log_scalar(f"train/{key}", value, step=step)
+            logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
+            logger.log_scalar("time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step)
+            if owed and update_s > 0:
+                logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
+
+            if step >= counters["next_eval"] or step >= cfg.total_steps:
+                _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
+                counters["next_eval"] = (
+                    step // cfg.eval.interval_steps + 1
+                ) * cfg.eval.interval_steps
+            if step >= counters["next_checkpoint"] or step >= cfg.total_steps:
+                counters["next_checkpoint"] = (
+                    step // cfg.checkpoint.interval_steps + 1
+                ) * cfg.checkpoint.interval_steps
+                checkpointer.save(step, counters)
+            if step >= cfg.total_steps:
+                break
+            collect_start = time.perf_counter()
+    finally:
+        progress.close()
+        collector.shutdown()
+        evaluator.close()
+    return {**counters, "num_updates": updater.num_updates, "run_dir": str(run_dir)}
+
+
+def _present_terms(names, model) -> list[str]:
+    """The configured SRL terms this model can have (auto-encoding needs its modality)."""
+    kept = []
+    for name in names:
+        modality = name.removeprefix("autoencoding_")
+        if name.startswith("autoencoding_") and modality not in model.decoders:
+            log.warning("dropping %s: the model does not observe %s", name, modality)
+            continue
+        kept.append(name)
+    return kept
+
+
+def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:
+    batches = [replay_buffer.sample(cfg.buffer.batch_size) for _ in range(8)]
+    if coefs is None and updater.sim_loss.terms:
+        chosen = calibrate_coefficients(updater.sim_loss, batches, printer=log.info)
+        updater.set_coefs(chosen)
+        for name, value in chosen.items():
+            logger.log_scalar(f"calibration/c_{name}", value, step=step)
+    if qfix_auto:
+        experiences = replay_buffer.sample(
+            min(cfg.srl.alt_phase_updates, 64) * cfg.buffer.batch_size
+        )
+        qfix_coef, rl_norm, qfix_norm = calibrate_qfix_coef(
+            updater, experiences, cfg.buffer.batch_size
+        )
+        log.info(
+            "c_Qfix = %.4g (|dL_RL/ds| %.4g, |dL_Qfix/ds| %.4g)", qfix_coef, rl_norm, qfix_norm
+        )
+        updater.set_coefs({}, qfix_coef=qfix_coef)
+        logger.log_scalar("calibration/c_qfix", qfix_coef, step=step)
+
+
+def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
+    records = _episode_records(batch, counters["env_steps"])
+    with open(run_dir / "episodes.jsonl", "a") as f:
+        for record in records:
+            record.update(
+                track=cfg.env.train_track,
+                run=str(run_dir),
+                method=cfg.method,
+                episode=counters["episodes"],
+            )
+            counters["episodes"] += 1
+            f.write(json.dumps(record) + "\n")
+            best.offer(model, record["mean_reward"])
+            step = counters["env_steps"]
+            logger.log_scalar("train/episode_mean_reward", record["mean_reward"], step=step)
+            logger.log_scalar("train/episode_reward", record["total_reward"], step=step)
+            logger.log_scalar("train/episode_length", record["length"], step=step)
+
+
+def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
+    results = evaluator(best.state, model)
+    with open(run_dir / "eval.jsonl", "a") as f:
+        for track, mean_reward in results.items():
+            logger.log_scalar(f"eval/{track}/mean_reward", mean_reward, step=step)
+            record = {
+                "env_steps": step,
+                "track": track,
+                "train_track": cfg.env.train_track,
+                "method": cfg.method,
+                "run": str(run_dir),
+                "mean_reward": mean_reward,
+                "best_train_mean_reward": best.best_mean_reward,
+            }
+            f.write(json.dumps(record) + "\n")
+    log.info("eval at %d steps: %s", step, {k: round(v, 3) for k, v in results.items()})
+    if not all(math.isfinite(v) for v in results.values()):
+        raise FloatingPointError(f"non-finite evaluation results at {step} steps: {results}")
