@@ -23,6 +23,10 @@ env:
 model:
   embedding_dim: 30      # §IV: 30-d shared state representation
 
+init:
+  model: null            # a model state_dict (.pt) to start from, e.g. written by pre-training
+  fixed_representation: false  # §V "SR fixed": only the RL decoder (the Q head) learns
+
 srl:
   # §IV: both o^RGB and o^T auto-encoded, reward prediction, slowness, diversity, inverse and
   # forward dynamics. Terms whose modality the env lacks are dropped.

@@ -1,7 +1,7 @@
 defaults:
   - common
-  - budget: full
   - _self_
+  - budget: full  # last, so that budget=smoke overrides this file too
 
 method: rl
 hydra:

@@ -10,7 +10,7 @@ the run is checkpointed. ``resume=<run dir>`` continues a killed run from its la
 
 The run directory holds ``config.yaml`` (the resolved config), ``tb/`` (TensorBoard),
 ``episodes.jsonl`` and ``eval.jsonl`` (the records :func:`~torchrl_srl.integration.track_scales`
-aggregates) and ``checkpoints/``.
+aggregates), ``checkpoints/`` and, at the end, ``model.pt`` (the final model's state_dict).
 """
 
 from __future__ import annotations
@@ -77,6 +77,11 @@ def validate_config(cfg: DictConfig) -> None:
         value = cfg.srl[name]
         if isinstance(value, str) and value != "auto":
             raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
+    if cfg.init.fixed_representation and cfg.method != "rl":
+        raise ValueError(
+            f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
+            f"got method {cfg.method!r}"
+        )
     if cfg.env.train_track in cfg.env.test_tracks:
         raise ValueError(
             f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
@@ -145,6 +150,9 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
 
     # --- model, losses, optimiser -------------------------------------------------------------
     model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
+    if cfg.init.model:
+        model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
+        log.info("initialised the model from %s", cfg.init.model)
     terms = [] if cfg.method == "rl" else _present_terms(cfg.srl.terms, model)
     coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
     qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
@@ -162,6 +170,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         max_grad_norm=cfg.optim.max_grad_norm,
         target_update_interval=cfg.rl.target_update_interval,
         alt_phase_updates=cfg.srl.alt_phase_updates,
+        trainable="q_head" if cfg.init.fixed_representation else "all",
     )
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer.capacity))
@@ -252,6 +261,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             if step >= cfg.total_steps:
                 break
             collect_start = time.perf_counter()
+        torch.save(model.state_dict(), run_dir / "model.pt")
     finally:
         progress.close()
         collector.shutdown()

@@ -17,3 +17,6 @@ rl:
   target_update_interval: 20
 srl:
   alt_phase_updates: 16
+pretrain:
+  collect_steps: 300
+  sample_reuse: 1

@@ -1,0 +1,48 @@
+import pytest
+import torch
+
+from torchrl_srl.integration.pretraining import pretrain_and_train
+from torchrl_srl.modules import make_srl_model
+
+VECTOR_ONLY = "env.modalities=[track,car]"
+
+
+def _load(path):
+    return torch.load(path, weights_only=True)
+
+
+def test_fixed_representation_after_pretraining_trains_only_the_q_head(smoke_config, tmp_path):
+    cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=fixed", "pretrain.objective=srl")
+    result = pretrain_and_train(cfg, run_dir=tmp_path)
+    assert result["env_steps"] == cfg.total_steps
+    episodes = (tmp_path / "collect" / "episodes.jsonl").read_text()
+    assert '"track": "pretrain"' in episodes  # the dataset comes from the fifth track
+    pretrained, final = (
+        _load(tmp_path / "pretrain" / "model.pt"),
+        _load(tmp_path / "train" / "model.pt"),
+    )
+    for name, value in pretrained.items():
+        if name.startswith("encoder."):
+            assert torch.equal(final[name], value), name
+    assert not torch.equal(final["q_head.module.weight"], pretrained["q_head.module.weight"])
+
+
+def test_pretraining_with_rl_loss_then_alt_runs(smoke_config, tmp_path):
+    cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=alt", "pretrain.objective=srl_rl")
+    result = pretrain_and_train(cfg, run_dir=tmp_path)
+    assert result["env_steps"] == cfg.total_steps
+    pretrained = _load(tmp_path / "pretrain" / "model.pt")
+    assert (tmp_path / "train" / "eval.jsonl").exists()
+    # srl_rl trains the Q head during pre-training (the RL loss is part of the objective).
+    torch.manual_seed(cfg.seed)
+    initial = make_srl_model(("track", "car")).state_dict()
+    assert not torch.equal(pretrained["q_head.module.weight"], initial["q_head.module.weight"])
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [("method=sim", "after pre-training"), ("pretrain.track=track1", "separate track")],
+)
+def test_bad_pretraining_settings_are_named(override, named, smoke_config, tmp_path):
+    with pytest.raises(ValueError, match=named):
+        pretrain_and_train(smoke_config("pretrain_torcs", override), run_dir=tmp_path)

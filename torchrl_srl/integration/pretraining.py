@@ -1,0 +1,112 @@
+"""Pre-training (§V "Pre-training"): a fixed dataset from a separate track, then on-line learning.
+
+Three stages, each in its own sub-directory of the run directory:
+
+1. ``collect/``: an ``rl`` controller learns on the pre-training track for
+   ``pretrain.collect_steps`` env steps; the transitions it experienced (its replay buffer) are
+   the fixed dataset.
+2. ``pretrain/``: the model is re-initialised and trained on that dataset alone, with the SRL
+   objectives (``pretrain.objective=srl``) or the SRL objectives plus the RL loss (eq. 9,
+   ``srl_rl``), for K * N / k updates; writes ``pretrain/model.pt``.
+3. ``train/``: on-line learning on the training track from the pre-trained model with
+   ``method`` ``rl`` or ``alt``, or ``fixed`` (the representation frozen: only the RL decoder,
+   the Q head, learns), evaluated on the test tracks as usual.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+from torchrl_srl.integration.methods import Updater
+from torchrl_srl.integration.schedule import UpdateSchedule
+from torchrl_srl.integration.training import _present_terms, train, validate_config
+from torchrl_srl.modules import make_srl_model
+
+log = logging.getLogger(__name__)
+
+THEN_METHODS = ("rl", "alt", "fixed")
+OBJECTIVES = {"srl": "srl_only", "srl_rl": "srl_rl"}
+
+
+def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
+    """Run the three stages; returns the final stage's counters."""
+    if cfg.method not in THEN_METHODS:
+        raise ValueError(
+            f"unknown method {cfg.method!r} after pre-training: expected {THEN_METHODS}"
+        )
+    if cfg.pretrain.objective not in OBJECTIVES:
+        raise ValueError(
+            f"unknown pretrain.objective {cfg.pretrain.objective!r}: expected {tuple(OBJECTIVES)}"
+        )
+    if cfg.pretrain.track in (cfg.env.train_track, *cfg.env.test_tracks):
+        raise ValueError(
+            f"pretrain.track {cfg.pretrain.track!r} must be a separate track, not one of the "
+            f"training/test tracks {[cfg.env.train_track, *cfg.env.test_tracks]}"
+        )
+    run_dir = Path(run_dir)
+    online = OmegaConf.merge(
+        cfg,
+        {
+            "method": "rl" if cfg.method == "fixed" else cfg.method,
+            "init": {"fixed_representation": cfg.method == "fixed"},
+        },
+    )
+    validate_config(online)  # fail before the first stage, not after it
+
+    # 1. The fixed dataset: what an rl controller experiences on the pre-training track.
+    collect_dir = run_dir / "collect"
+    collect = OmegaConf.merge(
+        cfg,
+        {
+            "method": "rl",
+            "total_steps": cfg.pretrain.collect_steps,
+            "env": {"train_track": cfg.pretrain.track},
+            "checkpoint": {"include_replay_buffer": True},
+        },
+    )
+    if not (collect_dir / "model.pt").exists():  # a re-run reuses a finished collection
+        train(collect, run_dir=collect_dir)
+    dataset = _load_dataset(collect_dir, collect.buffer.capacity)
+    log.info("pre-training dataset: %d transitions from %s", len(dataset), cfg.pretrain.track)
+
+    # 2. Pre-training on the dataset alone.
+    pretrain_dir = run_dir / "pretrain"
+    pretrain_dir.mkdir(parents=True, exist_ok=True)
+    stored = dataset.storage[0].keys()
+    modalities = tuple(m for m in cfg.env.modalities if m in stored)
+    torch.manual_seed(cfg.seed)  # the same initial model as a run without pre-training
+    model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim)
+    updater = Updater(
+        model,
+        OBJECTIVES[cfg.pretrain.objective],
+        terms=_present_terms(cfg.srl.terms, model),
+        coefs=None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs),
+        srl_coef=cfg.srl.srl_coef,
+        gamma=cfg.rl.gamma,
+        lr=cfg.optim.lr,
+        betas=tuple(cfg.optim.betas),
+        target_update_interval=cfg.rl.target_update_interval,
+    )
+    num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
+        len(dataset)
+    )
+    metrics = updater.run(dataset, num_updates, cfg.buffer.batch_size)
+    log.info("pre-trained %d updates: %s", num_updates, metrics)
+    torch.save(model.state_dict(), pretrain_dir / "model.pt")
+
+    # 3. On-line learning from the pre-trained model.
+    online = OmegaConf.merge(online, {"init": {"model": str(pretrain_dir / "model.pt")}})
+    return train(online, run_dir=run_dir / "train")
+
+
+def _load_dataset(collect_dir: Path, capacity: int) -> TensorDictReplayBuffer:
+    latest = (collect_dir / "checkpoints" / "latest").read_text().strip()
+    dataset = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity))
+    dataset.loads(collect_dir / "checkpoints" / latest / "replay_buffer")
+    return dataset
