@@ -1,0 +1,9 @@
+defaults:
+  - common
+  - _self_
+  - budget: full  # last, so that budget=smoke overrides this file too
+
+method: alt
+hydra:
+  run:
+    dir: runs/alt_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}
