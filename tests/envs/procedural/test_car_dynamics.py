@@ -28,8 +28,8 @@ def test_throttle_spins_the_driven_rear_wheels_faster_than_the_front(stadium):
 
 
 def test_braking_slows_the_wheels_below_rolling_and_locks_them_on_low_grip(stadium):
-    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False)
-    # On the road, and on the verge (d_c = 2), where grip is much lower.
+    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False, runoff_m=20.0)
+    # On the road, and on the verge (d_c = 2, a wide run-off), where grip is much lower.
     env.place_cars(50.0, track_pos=torch.tensor([0.0, 2.0]), speed_mps=40.0)
     car = _drive(env, 5, 2)["car"]  # (0, -0.8)
     speed, wheels = car[:, :1], car[:, 1:]
@@ -48,7 +48,9 @@ def test_steering_left_makes_the_outer_right_wheels_turn_faster(stadium):
 
 
 def test_the_car_is_much_slower_off_the_road(stadium):
-    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False, rules=None, start_noise=False)
+    env = ProceduralRacingEnv(
+        stadium, batch_size=2, pixels=False, rules=None, start_noise=False, runoff_m=20.0
+    )
     # Same start speed on the road (d_c = 0) and on the verge (d_c = 2.5), full throttle, 3 s.
     env.place_cars(0.0, track_pos=torch.tensor([0.0, 2.5]), speed_mps=35.0)
     speed = _drive(env, 4, 30)["state", "speed_mps"].flatten()

@@ -81,6 +81,23 @@ def test_stopping_after_the_grace_period_terminates(stadium):
     assert not any(f[1] for f in flags)  # driving off
 
 
+def test_a_barrier_beyond_the_run_off_stops_a_car_leaving_the_road(stadium):
+    rules = TerminationRules(grace_period_s=0.0, stop_speed_mps=0.5, max_episode_steps=None)
+    env = ProceduralRacingEnv(stadium, batch_size=2, pixels=False, rules=rules, runoff_m=3.0)
+    # On the first straight, car 0 heads 60 degrees off to the left at 20 m/s; car 1 drives on.
+    env.place_cars(100.0, angle=torch.tensor([math.radians(60), 0.0]), speed_mps=20.0)
+    barrier = 1.0 + 3.0 / env.track.half_width_m
+    for _ in range(20):
+        nxt = _act(env, ACCELERATE)
+        track_pos = nxt["state", "track_pos"].flatten()
+        assert track_pos.abs().max().item() <= barrier + 1e-6
+        if nxt["terminated"][0]:
+            break
+    assert track_pos[0].item() == pytest.approx(barrier, abs=1e-4)  # stopped on the barrier line
+    assert nxt["state", "speed_mps"][0].item() == 0.0
+    assert nxt["terminated"].flatten().tolist() == [True, False]
+
+
 def test_completing_a_lap_terminates(ring):
     env = ProceduralRacingEnv(ring, batch_size=1, pixels=False)
     obs = env.place_cars(0.0)
@@ -191,6 +208,7 @@ def test_bad_actions_are_rejected_with_the_value(action, message):
         ({"batch_size": (2, 3)}, "batch_size"),
         ({"frame_skip": 0}, "frame_skip"),
         ({"track": "nowhere"}, "unknown track 'nowhere'"),
+        ({"runoff_m": -1.0}, "runoff_m"),
     ],
 )
 def test_bad_constructor_arguments_are_named(kwargs, message):

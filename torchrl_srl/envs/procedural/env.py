@@ -55,6 +55,10 @@ class ProceduralRacingEnv(EnvBase):
         car: car parameters (:class:`~torchrl_srl.envs.procedural.dynamics.CarParams`).
         random_start: start each episode at a uniformly drawn distance along the lap instead of
             on the start line (more varied data, e.g. for pre-training).
+        runoff_m: width of the run-off area beyond each road edge, where a barrier stops the car
+            (speed 0, so the episode ends once the grace period is over). Real circuits (and
+            TORCS's) are walled; without a barrier a car could leave the road arbitrarily far and
+            the |d_c| term of eq. (12) would grow without bound.
         start_noise: draw the start's lateral offset (up to 10% of the half width) and heading
             (up to 3 degrees) from the env's seed; ``False`` starts exactly on the centre line.
 
@@ -89,6 +93,7 @@ class ProceduralRacingEnv(EnvBase):
         car: CarParams | None = None,
         random_start: bool = False,
         start_noise: bool = True,
+        runoff_m: float = 5.0,
     ) -> None:
         batch = _batch_size(batch_size)
         if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
@@ -102,6 +107,9 @@ class ProceduralRacingEnv(EnvBase):
         self.car_params = car if car is not None else CarParams()
         self.random_start = random_start
         self.start_noise = start_noise
+        if not runoff_m >= 0:
+            raise ValueError(f"runoff_m must be >= 0 m, got {runoff_m!r}")
+        self.runoff_m = float(runoff_m)
         self.range_finders = RangeFinders(self.track)
         self.camera = Camera(self.track) if self.pixels else None
         n = batch[0]
@@ -233,6 +241,13 @@ class ProceduralRacingEnv(EnvBase):
         car, track = self._car, self.track
         index, s, d, track_heading = track.project(car.x, car.y, self._index)
         s = torch.remainder(s, track.length_m)
+        barrier_m = track.half_width_m + self.runoff_m
+        crashed = d.abs() > barrier_m
+        if crashed.any():  # into the barrier: stopped on its line, heading kept
+            d = d.clamp(-barrier_m, barrier_m)
+            x, y, _ = track.pose_at(s, d)
+            stopped = CarState.at_rest(x, y, car.heading, torch.zeros_like(x), self.car_params)
+            car = self._car = car.where(crashed, stopped)
         self._index, self._s = index, s
         track_pos = d / track.half_width_m
         self._on_road = track_pos.abs() <= 1.0
