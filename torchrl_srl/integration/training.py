@@ -98,12 +98,18 @@ def _rules(cfg: DictConfig) -> TerminationRules:
 
 
 def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
-    """Mean reward and length of each complete episode in a collected chunk."""
+    """Mean reward and length of each complete episode in a collected chunk.
+
+    An episode cut by the end of the budget is not a training episode of its own and is left out.
+    """
     traj_ids = batch.get(("collector", "traj_ids"))
     rewards = batch.get(("next", "reward")).reshape(traj_ids.shape)
+    done = batch.get(("next", "done")).reshape(traj_ids.shape)
     records = []
     for traj in traj_ids.unique(sorted=True).tolist():
         mask = traj_ids == traj
+        if not done[mask][-1]:
+            continue
         records.append(
             {
                 "env_steps": env_steps,
@@ -173,7 +179,9 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         trainable="q_head" if cfg.init.fixed_representation else "all",
     )
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
-    replay_buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer.capacity))
+    replay_buffer = TensorDictReplayBuffer(
+        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device)
+    )
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     evaluator = Evaluator(
         model,
