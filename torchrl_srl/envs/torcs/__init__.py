@@ -1,0 +1,6 @@
+"""The real TORCS backend: installer, bridge robot (``bridge/``, GPL-2.0-or-later) and TorcsEnv."""
+
+from torchrl_srl.envs.torcs.env import TorcsEnv, TorcsFaultError
+from torchrl_srl.envs.torcs.paths import TorcsNotInstalledError
+
+__all__ = ["TorcsEnv", "TorcsFaultError", "TorcsNotInstalledError"]

@@ -1,0 +1,281 @@
+"""``TorcsEnv``: the real TORCS simulator (Debian 1.3.7, console mode) as a TorchRL ``EnvBase``.
+
+The same interface as the procedural stand-in — action table, reward (eq. 12), termination rules,
+``track``/``car``/``state`` keys and specs, all from the shared env core — plus the SCR sensor set
+under ``("scr", <SCR name>)`` in SCR's own units and signs.
+
+One env drives one car in one ``torcs-bin`` process through the bridge robot, in strict lockstep
+over a loopback UDP socket this env binds on a free port. A TORCS process runs an event of
+``races_per_process`` races: ``reset`` ends the current race and the next race of the event starts
+the next episode (a few ms), and a fresh process is launched when the event is used up, after a
+fault, or when TORCS ended a race by itself. Faults (no reply within ``receive_timeout_s``, TORCS
+exiting) end the episode as truncated, are logged, and the next ``reset`` relaunches TORCS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDict
+from torchrl.data import Composite, TensorSpec, Unbounded
+from torchrl.envs import EnvBase
+
+from torchrl_srl.envs.actions import ACTION_TABLE, validate_action
+from torchrl_srl.envs.constants import (
+    CAR_DIM,
+    CAR_KEY,
+    CURVATURE_LOOKAHEAD_M,
+    DEFAULT_FRAME_SKIP,
+    NUM_TRACK_SENSORS,
+    STATE_KEY,
+    TRACK_KEY,
+    TRACK_SENSOR_ANGLES_DEG,
+    TRACK_SENSOR_RANGE_M,
+)
+from torchrl_srl.envs.rules import TerminationRules, reward
+from torchrl_srl.envs.specs import (
+    make_action_spec,
+    make_done_spec,
+    make_observation_spec,
+    make_reward_spec,
+)
+from torchrl_srl.envs.torcs import protocol
+from torchrl_srl.envs.torcs.link import BridgeLink
+from torchrl_srl.envs.torcs.paths import TorcsInstall, load_install
+
+SCR_KEY = "scr"
+
+
+class TorcsFaultError(RuntimeError):
+    """TORCS could not be started (or kept failing at reset); the message holds its log tail."""
+
+
+def make_scr_spec(named: bool, device: torch.device | str | None = None) -> TensorSpec:
+    """The ``"scr"`` entry: one float32 tensor of SCR_FLOATS values in ``SCR_FIELDS`` order
+    (``named=False``), or one ``("scr", name)`` entry per field (wheelSpinVel 4 wide)."""
+    if not named:
+        return Unbounded(shape=(protocol.SCR_FLOATS,), dtype=torch.float32, device=device)
+    return Composite(
+        {
+            name: Unbounded(shape=(width,), dtype=torch.float32, device=device)
+            for name, width in protocol.SCR_FIELDS
+        },
+        shape=(),
+        device=device,
+    )
+
+
+class TorcsEnv(EnvBase):
+    """One car on a TORCS track, stepped at ``frame_skip`` x 0.02 s per env step.
+
+    Args:
+        track: any installed TORCS track by name (``g-track-1``, ``e-track-3``, ``forza``, ...).
+        frame_skip: robot periods (ROBOT_PERIOD_S each) one action is held for.
+        rules: termination rules (shared with the stand-in).
+        receive_timeout_s: longest wait for TORCS's reply to one step (or for a race to start)
+            before the episode is truncated and TORCS relaunched.
+        races_per_process: races (episodes) per TORCS process before it is relaunched.
+        track_sensor_angles_deg: the NUM_TRACK_SENSORS range finder angles, + to the left.
+        named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order (default;
+            ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)`` entries. Sixteen more
+            leaves per step cost TorchRL about as much as the whole TORCS round trip, hence the
+            packed default.
+        bridge_watchdog_s: the bridge exits TORCS after this long without a reply (so an
+            abandoned TORCS never lingers); a later step or reset relaunches it.
+        install_prefix: where the installer put TORCS's private files (default: its default).
+        device: where the output tensors live.
+
+    The car starts at TORCS's grid position; physics is deterministic, so episodes differ by the
+    actions only (``set_seed`` is accepted for the TorchRL interface and has nothing to draw).
+    """
+
+    batch_locked = True
+    # The bridge repeats each action frame_skip times itself. Without this flag TorchRL 0.15 wraps
+    # any env with a ``frame_skip`` attribute > 1 in a FrameSkipTransform (skipping twice).
+    _has_frame_skip = True
+
+    def __init__(
+        self,
+        track: str = "g-track-1",
+        *,
+        frame_skip: int = DEFAULT_FRAME_SKIP,
+        rules: TerminationRules | None = None,
+        receive_timeout_s: float = 10.0,
+        races_per_process: int = 50,
+        track_sensor_angles_deg: Sequence[float] = TRACK_SENSOR_ANGLES_DEG,
+        named_scr: bool = False,
+        bridge_watchdog_s: float = 300.0,
+        install_prefix: str | None = None,
+        device: torch.device | str | None = None,
+    ) -> None:
+        if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
+            raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
+        if not (isinstance(receive_timeout_s, (int, float)) and receive_timeout_s > 0):
+            raise ValueError(f"receive_timeout_s must be > 0 s, got {receive_timeout_s!r}")
+        if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
+            raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
+        if (
+            isinstance(races_per_process, bool)
+            or not isinstance(races_per_process, int)
+            or races_per_process < 1
+        ):
+            raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
+        angles = tuple(float(a) for a in track_sensor_angles_deg)
+        if len(angles) != NUM_TRACK_SENSORS or not all(-180.0 <= a <= 180.0 for a in angles):
+            raise ValueError(
+                f"track_sensor_angles_deg must be {NUM_TRACK_SENSORS} angles in [-180, 180], "
+                f"got {track_sensor_angles_deg!r}"
+            )
+        # Load the installation before EnvBase is set up: a missing robot is the likeliest error.
+        self._install: TorcsInstall = load_install(install_prefix)
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.track = track
+        self.frame_skip = frame_skip
+        self.rules = rules if rules is not None else TerminationRules()
+        self.receive_timeout_s = float(receive_timeout_s)
+        self.races_per_process = races_per_process
+        self.layout = protocol.ObsLayout(NUM_TRACK_SENSORS, len(CURVATURE_LOOKAHEAD_M))
+        bridge_env = {
+            "SRL_BRIDGE_FRAME_SKIP": str(frame_skip),
+            "SRL_BRIDGE_WATCHDOG_S": repr(float(bridge_watchdog_s)),
+            "SRL_BRIDGE_TRACK_ANGLES": ",".join(repr(a) for a in angles),
+            "SRL_BRIDGE_LOOKAHEAD": ",".join(repr(float(d)) for d in CURVATURE_LOOKAHEAD_M),
+            "SRL_BRIDGE_RANGE_M": repr(TRACK_SENSOR_RANGE_M),
+        }
+
+        self.observation_spec = make_observation_spec(
+            (),
+            pixels=False,
+            extra={SCR_KEY: make_scr_spec(named_scr, self.device)},
+            device=self.device,
+        )
+        self.action_spec = make_action_spec((), self.device)
+        self.reward_spec = make_reward_spec((), self.device)
+        self.done_spec = make_done_spec((), self.device)
+
+        self._link = BridgeLink(
+            self._install,
+            track,
+            layout=self.layout,
+            bridge_env=bridge_env,
+            races_per_process=races_per_process,
+            receive_timeout_s=self.receive_timeout_s,
+        )
+        # The payload split in one call: car, track_pos, angle, speed, distance, elapsed, track,
+        # curvature ahead, SCR block (protocol.h's order).
+        self._sizes = [CAR_DIM, 1, 1, 1, 1, 1, self.layout.n_track, self.layout.n_lookahead]
+        self._sizes.append(protocol.SCR_FLOATS)
+        self._scr_slices = list(protocol.SCR_SLICES.items()) if named_scr else None
+        self._true = torch.ones(1, dtype=torch.bool)
+        self._false = torch.zeros(1, dtype=torch.bool)
+        self._cpu = self.device is None or self.device.type == "cpu"
+
+    # --- TorchRL interface -----------------------------------------------------------------------
+    def _set_seed(self, seed: int | None) -> None:
+        self._seed = seed
+
+    def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
+        link = self._link
+        for attempt in range(1, 4):
+            obs = link.begin(link.episode + 1)
+            if isinstance(obs, protocol.Observation):
+                no = torch.zeros(1, dtype=torch.bool)
+                return self._observation_td(
+                    obs.values.split_with_sizes(self._sizes), no, no.clone()
+                )
+            link.fault(f"no first observation at reset (attempt {attempt}): {obs}")
+        raise TorcsFaultError(
+            f"TORCS did not start an episode in 3 launches; log:\n{link.torcs.log_tail()}"
+        )
+
+    def _step(self, tensordict: TensorDict) -> TensorDict:
+        steer, accel_brake = ACTION_TABLE[int(validate_action(tensordict.get("action"), ()))]
+        link = self._link
+        obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))
+        if not isinstance(obs, protocol.Observation):
+            # A fault: the episode ends here, truncated, with the last observation and no reward.
+            link.fault(obs)
+            parts = link.last_values.split_with_sizes(self._sizes)
+            td = self._observation_td(parts, self._false.clone(), self._true.clone())
+            td.set("reward", torch.zeros(1, device=self.device))
+            return td
+        parts = obs.values.split_with_sizes(self._sizes)
+        _, track_pos, angle, speed, _, elapsed, *_ = parts
+        lap_complete = self._true if obs.flags & protocol.FLAG_LAP_COMPLETE else self._false
+        terminated = self.rules.terminated(angle, speed, elapsed, lap_complete)
+        if obs.flags & protocol.FLAG_CAR_OUT:  # TORCS's own rules took the car out: not a state
+            truncated = self._true.clone()  # the agent could learn to avoid
+        else:
+            truncated = self.rules.truncated(torch.tensor([obs.step]))
+        td = self._observation_td(parts, terminated, truncated)
+        rew = reward(speed, angle, track_pos)
+        td.set("reward", rew if self._cpu else rew.to(self.device))
+        return td
+
+    @property
+    def garbled_datagrams(self) -> int:
+        """Datagrams the parser rejected (each logged as a warning)."""
+        return self._link.garbled_datagrams
+
+    @property
+    def stale_datagrams(self) -> int:
+        """Well-formed datagrams for another episode or step, discarded."""
+        return self._link.stale_datagrams
+
+    @property
+    def faults(self) -> int:
+        """Episodes broken off by a timeout or an exit of TORCS (each logged)."""
+        return self._link.faults
+
+    @property
+    def torcs_pid(self) -> int | None:
+        """The pid of the running ``torcs-bin`` (its own process group), or None."""
+        return self._link.torcs.pid if self._link.torcs.alive() else None
+
+    # --- tensordicts -----------------------------------------------------------------------------
+    # Built with TensorDict._new_unsafe from views of one per-step float tensor: the public
+    # constructor's checks cost more than the whole TORCS round trip (bench/torcs_throughput.py).
+    def _observation_td(
+        self, parts: Sequence[torch.Tensor], terminated: torch.Tensor, truncated: torch.Tensor
+    ) -> TensorDict:
+        car, track_pos, angle, speed, distance, _, track, curvature, scr = parts
+        unscalar = torch.Size([])
+        state = TensorDict._new_unsafe(
+            {
+                "track_pos": track_pos,
+                "angle": angle,
+                "speed_mps": speed,
+                "distance_m": distance,
+                "curvature_ahead": curvature,
+            },
+            batch_size=unscalar,
+        )
+        if self._scr_slices is not None:
+            scr = TensorDict._new_unsafe(
+                {name: scr[s] for name, s in self._scr_slices}, batch_size=unscalar
+            )
+        td = TensorDict._new_unsafe(
+            {
+                TRACK_KEY: track,
+                CAR_KEY: car,
+                STATE_KEY: state,
+                SCR_KEY: scr,
+                "terminated": terminated,
+                "truncated": truncated,
+                "done": terminated | truncated,
+            },
+            batch_size=unscalar,
+        )
+        return td if self._cpu else td.to(self.device)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        link = self.__dict__.pop("_link", None)
+        if link is not None:
+            link.close()
+        super().close(raise_if_closed=raise_if_closed)
+
+    def __del__(self) -> None:
+        link = self.__dict__.get("_link")
+        if link is not None:
+            link.close()

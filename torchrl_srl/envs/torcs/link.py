@@ -1,0 +1,155 @@
+"""The client end of the bridge: a loopback UDP socket, the TORCS process, strict lockstep.
+
+``BridgeLink`` knows nothing of TorchRL. It starts episodes (the next race of the TORCS event, or a
+fresh TORCS), sends one action per step and returns the observation for exactly that step; every
+other datagram is counted and dropped, so a late or stale message is never taken for the current
+step. Anything that goes wrong comes back as a string saying why, so that the env can end the
+episode as truncated; :meth:`fault` then logs it and stops TORCS, and the next :meth:`begin`
+launches a new one.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+import time
+
+import torch
+
+from torchrl_srl.envs.torcs import protocol
+from torchrl_srl.envs.torcs.paths import TorcsInstall
+from torchrl_srl.envs.torcs.process import TorcsProcess
+
+log = logging.getLogger(__name__)
+
+#: How often a blocked receive wakes up to check whether TORCS is still running.
+POLL_S = 0.05
+
+
+class BridgeLink:
+    """One TORCS process and the socket it talks to; plain attributes (no nn.Module overhead)."""
+
+    def __init__(
+        self,
+        install: TorcsInstall,
+        track: str,
+        *,
+        layout: protocol.ObsLayout,
+        bridge_env: dict[str, str],
+        races_per_process: int,
+        receive_timeout_s: float,
+    ) -> None:
+        self.layout = layout
+        self.races_per_process = races_per_process
+        self.receive_timeout_s = receive_timeout_s
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
+        self.sock.settimeout(POLL_S)
+        self.bridge_env = {**bridge_env, "SRL_BRIDGE_ADDR": f"127.0.0.1:{self.port}"}
+        self.torcs = TorcsProcess(install, track, races_per_process)
+        self.peer: tuple[str, int] | None = None
+        self.episode = 0
+        self.step = 0  # the step of the last OBS received, the one the bridge waits on
+        self.awaiting_reply = False  # the bridge blocks on our reply to OBS(episode, step)
+        self.races_left = 0
+        self.last_values = None  # float32 payload of the last OBS
+        #: Datagrams the parser rejected, stale ones discarded, faults recovered from.
+        self.garbled_datagrams = 0
+        self.stale_datagrams = 0
+        self.faults = 0
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def begin(self, episode: int) -> protocol.Observation | str:
+        """Start ``episode`` and return its first observation (step 0)."""
+        if self.awaiting_reply and self.races_left > 0 and self.torcs.alive():
+            # The bridge waits on our reply: end this race, the event's next one starts `episode`.
+            self.send(protocol.encode_end(self.episode, self.step, episode))
+            self.races_left -= 1
+        else:
+            try:
+                self.torcs.launch({**self.bridge_env, "SRL_BRIDGE_EPISODE": str(episode)})
+            except OSError as err:
+                return f"cannot start torcs-bin: {err}"
+            self.peer = None
+            self.races_left = self.races_per_process - 1
+        self.awaiting_reply = False
+        self.episode = episode
+        return self.receive(0)
+
+    def act(self, steer: float, accel: float, brake: float) -> protocol.Observation | str:
+        """Send the action for the current step; return the next step's observation."""
+        if not self.awaiting_reply:
+            raise RuntimeError("no episode is running: call reset() first")
+        self.send(protocol.encode_act(self.episode, self.step, steer, accel, brake))
+        return self.receive(self.step + 1)
+
+    def send(self, message: bytes) -> None:
+        if self.peer is not None:
+            self.sock.sendto(message, self.peer)
+
+    def receive(self, step: int) -> protocol.Observation | str:
+        """Wait for OBS(self.episode, step); return it, or a string saying why it did not come."""
+        episode = self.episode
+        deadline = time.monotonic() + self.receive_timeout_s
+        layout = self.layout
+        sock = self.sock
+        size = layout.size + 1  # one spare byte: an oversized datagram reaches the parser whole
+        while True:
+            # A fresh buffer per datagram: the tensors handed out are views of it.
+            buffer = torch.empty(size, dtype=torch.uint8)
+            try:
+                length, peer = sock.recvfrom_into(buffer.numpy())
+            except TimeoutError:
+                if not self.torcs.alive():
+                    return f"torcs-bin exited with status {self.torcs.exit_status()}"
+                if time.monotonic() > deadline:
+                    return f"no reply for step {step} within {self.receive_timeout_s} s"
+                continue
+            except ConnectionRefusedError:
+                continue
+            try:
+                message = protocol.parse(buffer, length, layout)
+            except protocol.ProtocolError as err:
+                self.garbled_datagrams += 1
+                log.warning(
+                    "TorcsEnv: rejected datagram #%d (%d bytes from %s): %s",
+                    self.garbled_datagrams,
+                    length,
+                    peer,
+                    err,
+                )
+                continue
+            if message.episode != episode or (
+                isinstance(message, protocol.Observation) and message.step != step
+            ):
+                self.stale_datagrams += 1
+                continue
+            if isinstance(message, protocol.Bye):
+                self.awaiting_reply = False
+                return f"TORCS ended the race by itself after step {message.step}"
+            self.peer = peer
+            self.step = step
+            self.awaiting_reply = True
+            self.last_values = message.values
+            return message
+
+    def fault(self, reason: str) -> None:
+        """Log why the episode broke off and stop TORCS; the next :meth:`begin` relaunches it."""
+        self.faults += 1
+        status = self.torcs.exit_status()
+        log.warning(
+            "TorcsEnv fault #%d: %s; torcs-bin %s; relaunching at the next reset. Log tail:\n%s",
+            self.faults,
+            reason,
+            "still running" if status is None else f"exit status {status}",
+            self.torcs.log_tail(),
+        )
+        self.torcs.stop()
+        self.awaiting_reply = False
+
+    def close(self) -> None:
+        self.torcs.close()
+        self.sock.close()

@@ -1,0 +1,203 @@
+"""The bridge's wire format, Python side (the C++ side is ``bridge/protocol.h``; a test checks
+that both state the same numbers).
+
+One UDP datagram per message over 127.0.0.1, little-endian. Every message starts with
+``magic, version, kind, episode, step``. The bridge sends OBS(episode, step) and blocks until the
+reply for exactly (episode, step) arrives; the client discards every OBS that is not the one it
+waits for. An OBS carries flags, the counts of range finders and curvature lookaheads, the length
+of an optional image payload (always 0 for now, reserved for camera images), then float32 values:
+the core block (SI units, the shared env keys' conventions), the range finders, the curvature
+lookahead and the SCR block (SCR names, units and signs).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+
+import torch
+
+MAGIC_OBS = 0x4F4C5253  # "SRLO"
+MAGIC_CMD = 0x434C5253  # "SRLC"
+VERSION = 1
+
+KIND_OBS = 1
+KIND_BYE = 2
+KIND_ACT = 3
+KIND_END = 4
+
+HEADER = struct.Struct("<IHHII")
+OBS_META = struct.Struct("<IHHI")
+ACT = struct.Struct("<IHHIIfff")
+END = struct.Struct("<IHHIII")
+HEADER_BYTES = HEADER.size
+OBS_PAYLOAD_OFFSET = HEADER.size + OBS_META.size
+
+FLAG_FIRST = 1
+FLAG_LAP_COMPLETE = 2
+FLAG_CAR_OUT = 4
+
+# Core block (indices into the float payload).
+F_SPEED_X = 0
+F_WHEEL_SPIN = 1  # 4 values
+F_TRACK_POS = 5
+F_ANGLE = 6
+F_SPEED_MPS = 7
+F_DISTANCE_M = 8
+F_ELAPSED_S = 9
+CORE_FLOATS = 10
+
+#: The SCR block, in wire order: (name, width). SCR's units and signs: angle is track axis minus
+#: car heading (rad), speeds km/h, rpm is engine rad/s x 10, distances m, lap times s.
+SCR_FIELDS: tuple[tuple[str, int], ...] = (
+    ("angle", 1),
+    ("curLapTime", 1),
+    ("damage", 1),
+    ("distFromStart", 1),
+    ("distRaced", 1),
+    ("fuel", 1),
+    ("gear", 1),
+    ("lastLapTime", 1),
+    ("racePos", 1),
+    ("rpm", 1),
+    ("speedX", 1),
+    ("speedY", 1),
+    ("speedZ", 1),
+    ("trackPos", 1),
+    ("wheelSpinVel", 4),
+    ("z", 1),
+)
+SCR_FLOATS = sum(width for _, width in SCR_FIELDS)
+
+
+def _scr_slices() -> dict[str, slice]:
+    out, start = {}, 0
+    for name, width in SCR_FIELDS:
+        out[name] = slice(start, start + width)
+        start += width
+    return out
+
+
+#: Where each SCR field sits within the SCR block (and in TorcsEnv's packed ``"scr"`` tensor).
+SCR_SLICES: dict[str, slice] = _scr_slices()
+FIXED_FLOATS = CORE_FLOATS + SCR_FLOATS
+MAX_TRACK = 64
+MAX_LOOKAHEAD = 16
+
+
+class ProtocolError(ValueError):
+    """A datagram that is not a well-formed bridge message (the reason says what is wrong)."""
+
+
+@dataclass(frozen=True)
+class ObsLayout:
+    """Where each block sits in an OBS payload for ``n_track`` range finders and ``n_lookahead``
+    curvature distances; ``size`` is the exact datagram length without an image."""
+
+    n_track: int
+    n_lookahead: int
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.n_track <= MAX_TRACK:
+            raise ValueError(f"n_track must be in [1, {MAX_TRACK}], got {self.n_track}")
+        if not 0 <= self.n_lookahead <= MAX_LOOKAHEAD:
+            raise ValueError(f"n_lookahead must be in [0, {MAX_LOOKAHEAD}], got {self.n_lookahead}")
+
+    @property
+    def n_floats(self) -> int:
+        return FIXED_FLOATS + self.n_track + self.n_lookahead
+
+    @property
+    def size(self) -> int:
+        return OBS_PAYLOAD_OFFSET + 4 * self.n_floats
+
+    @property
+    def track(self) -> slice:
+        return slice(CORE_FLOATS, CORE_FLOATS + self.n_track)
+
+    @property
+    def lookahead(self) -> slice:
+        start = CORE_FLOATS + self.n_track
+        return slice(start, start + self.n_lookahead)
+
+    @property
+    def scr_block(self) -> slice:
+        start = CORE_FLOATS + self.n_track + self.n_lookahead
+        return slice(start, start + SCR_FLOATS)
+
+    @property
+    def scr(self) -> dict[str, slice]:
+        """Each SCR field's slice of the payload."""
+        offset = self.scr_block.start
+        return {name: slice(offset + s.start, offset + s.stop) for name, s in SCR_SLICES.items()}
+
+
+@dataclass(frozen=True)
+class Observation:
+    """A parsed OBS: ``values`` is a float32 tensor of ``layout.n_floats`` values that owns its
+    memory (the receive buffer it was read into is never reused)."""
+
+    episode: int
+    step: int
+    flags: int
+    values: torch.Tensor
+    image: bytes
+
+
+@dataclass(frozen=True)
+class Bye:
+    """TORCS ended the race by itself (episode, last step)."""
+
+    episode: int
+    step: int
+
+
+def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation | Bye:
+    """Parse the first ``length`` bytes of a uint8 ``buffer`` (the datagram as received).
+
+    Raises :class:`ProtocolError` for anything that is not exactly a message of this layout.
+    """
+    if length < HEADER_BYTES:
+        raise ProtocolError(
+            f"datagram of {length} bytes is shorter than the {HEADER_BYTES}-byte header"
+        )
+    data = buffer.numpy()
+    magic, version, kind, episode, step = HEADER.unpack_from(data)
+    if magic != MAGIC_OBS:
+        raise ProtocolError(f"bad magic 0x{magic:08x} (expected 0x{MAGIC_OBS:08x})")
+    if version != VERSION:
+        raise ProtocolError(f"protocol version {version}, expected {VERSION} (rebuild the bridge)")
+    if kind == KIND_BYE:
+        if length != HEADER_BYTES:
+            raise ProtocolError(f"BYE of {length} bytes, expected {HEADER_BYTES}")
+        return Bye(episode, step)
+    if kind != KIND_OBS:
+        raise ProtocolError(f"unknown message kind {kind}")
+    if length < OBS_PAYLOAD_OFFSET:
+        raise ProtocolError(
+            f"OBS of {length} bytes is shorter than its {OBS_PAYLOAD_OFFSET}-byte header"
+        )
+    flags, n_track, n_lookahead, image_bytes = OBS_META.unpack_from(data, HEADER_BYTES)
+    if n_track != layout.n_track or n_lookahead != layout.n_lookahead:
+        raise ProtocolError(
+            f"OBS with {n_track} range finders and {n_lookahead} lookaheads, expected "
+            f"{layout.n_track} and {layout.n_lookahead}"
+        )
+    if length != layout.size + image_bytes:
+        raise ProtocolError(
+            f"OBS of {length} bytes, expected {layout.size} + {image_bytes} image bytes"
+        )
+    values = buffer[OBS_PAYLOAD_OFFSET : layout.size].view(torch.float32)
+    if not math.isfinite(values.sum().item()):
+        raise ProtocolError("OBS holds a non-finite value")
+    image = bytes(data[layout.size : length]) if image_bytes else b""
+    return Observation(episode, step, flags, values, image)
+
+
+def encode_act(episode: int, step: int, steer: float, accel: float, brake: float) -> bytes:
+    return ACT.pack(MAGIC_CMD, VERSION, KIND_ACT, episode, step, steer, accel, brake)
+
+
+def encode_end(episode: int, step: int, next_episode: int) -> bytes:
+    return END.pack(MAGIC_CMD, VERSION, KIND_END, episode, step, next_episode)
