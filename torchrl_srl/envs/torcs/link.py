@@ -42,11 +42,11 @@ class BridgeLink:
         self.layout = layout
         self.races_per_process = races_per_process
         self.receive_timeout_s = receive_timeout_s
+        self.torcs = TorcsProcess(install, track, races_per_process)  # checks the track first
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
         self.sock.settimeout(POLL_S)
         self.bridge_env = {**bridge_env, "SRL_BRIDGE_ADDR": f"127.0.0.1:{self.port}"}
-        self.torcs = TorcsProcess(install, track, races_per_process)
         self.peer: tuple[str, int] | None = None
         self.episode = 0
         self.step = 0  # the step of the last OBS received, the one the bridge waits on

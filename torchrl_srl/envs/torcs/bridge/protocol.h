@@ -71,7 +71,7 @@
 #define SRL_S_SPEED_Y 11     /* km/h */
 #define SRL_S_SPEED_Z 12     /* km/h */
 #define SRL_S_TRACK_POS 13   /* as SRL_F_TRACK_POS */
-#define SRL_S_WHEEL_SPIN 14  /* 4 x rad/s */
+#define SRL_S_WHEEL_SPIN_VEL 14  /* 4 x rad/s */
 #define SRL_S_Z 18           /* m, centre of gravity above the track surface */
 #define SRL_SCR_FLOATS 19
 #define SRL_OBS_FIXED_FLOATS (SRL_CORE_FLOATS + SRL_SCR_FLOATS)

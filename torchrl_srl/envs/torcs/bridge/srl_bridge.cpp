@@ -235,7 +235,7 @@ void send_obs(Bridge *b, tCarElt *car, tSituation *s, uint32_t flags) {
   scr[SRL_S_SPEED_Y] = car->_speed_y * 3.6f;
   scr[SRL_S_SPEED_Z] = car->_speed_z * 3.6f;
   scr[SRL_S_TRACK_POS] = track_pos;
-  for (int i = 0; i < 4; ++i) scr[SRL_S_WHEEL_SPIN + i] = car->_wheelSpinVel(i);
+  for (int i = 0; i < 4; ++i) scr[SRL_S_WHEEL_SPIN_VEL + i] = car->_wheelSpinVel(i);
   scr[SRL_S_Z] = car->_pos_Z - RtTrackHeightL(&pos);
 
   int n_floats = SRL_OBS_FIXED_FLOATS + c.n_track + c.n_lookahead;

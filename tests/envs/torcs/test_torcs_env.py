@@ -1,0 +1,279 @@
+"""TorcsEnv against the real TORCS: driving, sensors, shared rules, resets, faults, many envs."""
+
+import functools
+import logging
+import os
+import signal
+import socket
+import time
+
+import pytest
+import torch
+from torchrl.envs import ParallelEnv, SerialEnv
+from torchrl.envs.utils import check_env_specs
+
+from torchrl_srl.envs.constants import (
+    NUM_TRACK_SENSORS,
+    TRACK_OFF_VALUE,
+    TRACK_SENSOR_ANGLES_DEG,
+)
+from torchrl_srl.envs.rules import TerminationRules, reward
+from torchrl_srl.envs.torcs import TorcsEnv, protocol
+from torchrl_srl.envs.torcs.protocol import SCR_SLICES
+from torchrl_srl.envs.torcs.scripted import LaneKeepingPolicy
+
+pytestmark = pytest.mark.torcs
+
+TRACK = "g-track-1"  # 2.06 km: a lap is ~1070 steps, well under a second of wall time
+
+
+@pytest.fixture
+def make_env():
+    envs = []
+
+    def make(**kwargs):
+        env = TorcsEnv(kwargs.pop("track", TRACK), **kwargs)
+        envs.append(env)
+        return env
+
+    yield make
+    for env in envs:
+        if not env.is_closed:
+            env.close()
+
+
+def scr(td, name):
+    return td["scr"][..., SCR_SLICES[name]]
+
+
+def constant_policy(action: int):
+    def policy(td):
+        td.set("action", torch.tensor(action))
+        return td
+
+    return policy
+
+
+@pytest.mark.parametrize("named_scr", [False, True])
+def test_specs_pass_check_env_specs(make_env, named_scr):
+    env = make_env(named_scr=named_scr)
+    check_env_specs(env, seed=0)
+    td = env.reset()
+    if named_scr:
+        assert td["scr", "wheelSpinVel"].shape == (4,)
+    else:
+        assert td["scr"].shape == (protocol.SCR_FLOATS,)
+
+
+def test_lane_keeping_completes_a_lap(make_env):
+    env = make_env(rules=TerminationRules(max_episode_steps=None))
+    rollout = env.rollout(5000, LaneKeepingPolicy(), break_when_any_done=True)
+    last = rollout[-1]["next"]
+    assert last["terminated"].item() and not last["truncated"].item()
+    # It ended on the lap rule: still driving forward on the track, one track length covered.
+    assert last["state", "speed_mps"].item() > 10
+    assert torch.cos(last["state", "angle"]).item() > 0.9
+    assert abs(last["state", "track_pos"].item()) < 1
+    start_distance = rollout[0]["state", "distance_m"].item()
+    assert (
+        scr(last, "distRaced").item() >= start_distance - 1
+    )  # the car starts just before the line
+    assert scr(last, "distRaced").item() == pytest.approx(2057, abs=15)
+    assert env.faults == 0 and env.garbled_datagrams == 0
+
+
+def test_range_finders_are_symmetric_when_centred_on_a_straight(make_env):
+    env = make_env()
+    policy = LaneKeepingPolicy()
+    td = env.reset()
+    for _ in range(400):
+        state = td["state"]
+        centred = abs(state["track_pos"].item()) < 0.02 and abs(state["angle"].item()) < 0.005
+        if centred and state["curvature_ahead"].abs().max().item() == 0.0:
+            break
+        td = env.step(policy(td))["next"]
+    else:
+        pytest.fail("the lane keeper never centred the car on a straight")
+    track = td["track"]
+    # Beams that reach the side edges within the straight: -90..-30 against +90..+30 degrees.
+    for i in range(NUM_TRACK_SENSORS // 2 - 2):
+        assert TRACK_SENSOR_ANGLES_DEG[i] == -TRACK_SENSOR_ANGLES_DEG[-1 - i]
+        assert track[i].item() == pytest.approx(track[-1 - i].item(), rel=0.05), i
+    # trackPos ~ 0, and the two 90-degree beams span the road width (g-track-1: 10 m).
+    assert abs(scr(td, "trackPos").item()) < 0.02
+    assert track[0].item() + track[-1].item() == pytest.approx(15.0, abs=0.1)
+
+
+def test_reward_and_termination_follow_the_shared_rules(make_env):
+    rules = TerminationRules(grace_period_s=5.0, stop_speed_mps=0.5, max_episode_steps=None)
+    env = make_env(rules=rules)
+    # Hard left at low throttle: the car leaves the road and ends up pointing the wrong way.
+    rollout = env.rollout(2000, constant_policy(1), break_when_any_done=True)
+    nxt = rollout["next"]
+    expected = reward(nxt["state", "speed_mps"], nxt["state", "angle"], nxt["state", "track_pos"])
+    torch.testing.assert_close(nxt["reward"], expected, rtol=0, atol=0)
+    wrong_way = torch.cos(nxt["state", "angle"]) < 0
+    assert nxt["terminated"][-1].item() and not nxt["truncated"][-1].item()
+    assert not nxt["done"][:-1].any()
+    # Nothing else can have ended it early: it is the first step pointing the wrong way, or the
+    # car stopped after the grace period.
+    stopped = nxt["state", "speed_mps"][-1].item() < rules.stop_speed_mps
+    assert wrong_way[-1].item() or stopped
+    assert not wrong_way[:-1].any()
+    # Off the track, every range finder reads the off value.
+    off = nxt["state", "track_pos"].abs().squeeze(-1) > 1
+    assert off.any()
+    assert (nxt["track"][off] == TRACK_OFF_VALUE).all()
+
+
+def test_a_stopped_car_terminates_after_the_grace_period(make_env):
+    rules = TerminationRules(grace_period_s=2.0, max_episode_steps=None)
+    env = make_env(rules=rules)
+    rollout = env.rollout(500, constant_policy(5), break_when_any_done=True)  # brake only
+    assert rollout["next", "terminated"][-1].item()
+    # One step is 5 robot periods of 0.020-0.022 s: 2 s is 19-20 steps.
+    assert 18 <= rollout.shape[0] <= 22
+
+
+def test_episode_step_limit_truncates(make_env):
+    env = make_env(rules=TerminationRules(max_episode_steps=25))
+    rollout = env.rollout(100, LaneKeepingPolicy(), break_when_any_done=True)
+    assert rollout.shape[0] == 25
+    assert rollout["next", "truncated"][-1].item() and not rollout["next", "terminated"][-1].item()
+
+
+def test_reset_starts_a_new_episode_in_the_same_torcs_then_a_fresh_one(make_env):
+    env = make_env(races_per_process=2)
+    first = env.reset()
+    pid = env.torcs_pid
+    env.rollout(300, LaneKeepingPolicy(), auto_reset=False, tensordict=first)
+    second = env.reset()
+    assert env.torcs_pid == pid  # the event's next race
+    third = env.reset()
+    assert env.torcs_pid != pid  # the event was used up: a fresh TORCS
+    for td in (second, third):
+        # Back on the grid: same position as the first episode, nothing raced, clock restarted.
+        torch.testing.assert_close(td["state"], first["state"])
+        assert scr(td, "distRaced").item() == 0
+        assert scr(td, "curLapTime").item() < 0.1
+    assert env.faults == 0
+
+
+def test_sigkill_mid_episode_truncates_and_the_training_loop_goes_on(make_env, caplog):
+    env = make_env()
+    policy = LaneKeepingPolicy()
+    calls, killed = [], []
+
+    def killing_policy(td):
+        calls.append(None)
+        if len(calls) == 51:  # TORCS dies while the bridge waits for the 51st action
+            killed.append(env.torcs_pid)
+            os.kill(env.torcs_pid, signal.SIGKILL)
+        return policy(td)
+
+    with caplog.at_level(logging.WARNING):
+        rollout = env.rollout(300, killing_policy, break_when_any_done=False)
+    assert killed, "the policy never killed TORCS"
+    assert rollout.shape[0] == 300  # the loop was not interrupted
+    nxt = rollout["next"]
+    broken = nxt["done"].squeeze(-1).nonzero().squeeze(-1).tolist()
+    assert broken == [50]
+    assert nxt["truncated"][50].item() and not nxt["terminated"][50].item()
+    assert nxt["reward"][50].item() == 0
+    # Recovery: a fresh TORCS, a new episode from the grid, driving again.
+    assert env.torcs_pid not in (None, killed[0])
+    assert nxt["state", "speed_mps"][-1].item() > 5
+    assert env.faults == 1
+    assert "exit status -9" in caplog.text
+
+
+def test_sigstop_hang_times_out_truncates_and_recovers(make_env, caplog):
+    env = make_env(receive_timeout_s=0.5)
+    td = env.reset()
+    policy = LaneKeepingPolicy()
+    for _ in range(10):
+        td = env.step(policy(td))["next"]
+    hung = env.torcs_pid
+    os.kill(hung, signal.SIGSTOP)
+    start = time.monotonic()
+    with caplog.at_level(logging.WARNING):
+        out = env.step(policy(td))["next"]
+    waited = time.monotonic() - start
+    assert 0.5 <= waited < 3
+    assert out["truncated"].item() and out["done"].item() and not out["terminated"].item()
+    assert "no reply for step 11 within 0.5 s" in caplog.text
+    # The hung TORCS was killed and reaped (our child, so its pid is gone, not a zombie).
+    with pytest.raises(ProcessLookupError):
+        os.kill(hung, 0)
+    td = env.reset()
+    rollout = env.rollout(50, policy, auto_reset=False, tensordict=td)
+    assert rollout.shape[0] == 50 and env.torcs_pid != hung
+
+
+def test_garbled_and_stale_datagrams_are_counted_and_dropped(make_env, caplog):
+    env = make_env()
+    td = env.reset()
+    port = env._link.port
+    intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    policy = LaneKeepingPolicy()
+    stale = protocol.HEADER.pack(protocol.MAGIC_OBS, protocol.VERSION, protocol.KIND_BYE, 999, 0)
+    with caplog.at_level(logging.WARNING):
+        for i in range(20):
+            intruder.sendto(b"\x00garbage" * (i + 1), ("127.0.0.1", port))
+            intruder.sendto(stale, ("127.0.0.1", port))
+            td = env.step(policy(td))["next"]
+    intruder.close()
+    assert env.garbled_datagrams >= 1 and env.stale_datagrams >= 1
+    assert "rejected datagram #1" in caplog.text
+    assert env.faults == 0 and not td["done"].item()
+
+
+def test_two_envs_at_once_in_a_serial_env():
+    envs = SerialEnv(2, functools.partial(TorcsEnv, TRACK))
+    try:
+        rollout = envs.rollout(200, LaneKeepingPolicy(), break_when_any_done=False)
+        assert rollout.shape == (2, 200)
+        # Both cars drove the same deterministic race independently.
+        torch.testing.assert_close(rollout[0]["next", "state"], rollout[1]["next", "state"])
+        assert (rollout["next", "state", "speed_mps"][:, -1] > 10).all()
+    finally:
+        envs.close()
+
+
+@pytest.mark.slow
+def test_two_workers_in_a_parallel_env():
+    envs = ParallelEnv(2, functools.partial(TorcsEnv, TRACK, races_per_process=2))
+    try:
+        rollout = envs.rollout(1500, LaneKeepingPolicy(), break_when_any_done=False)
+        assert rollout.shape == (2, 1500)
+        assert rollout["next", "done"].sum(1).min() >= 1  # a lap each, then the next episode
+        assert (rollout["next", "state", "speed_mps"][:, -1] > 5).all()
+    finally:
+        envs.close()
+
+
+def test_bad_arguments_are_rejected_with_the_value():
+    with pytest.raises(ValueError, match=r"unknown TORCS track 'no-such-track'.*g-track-1"):
+        TorcsEnv("no-such-track")
+    with pytest.raises(ValueError, match="frame_skip must be a positive int, got 0"):
+        TorcsEnv(TRACK, frame_skip=0)
+    with pytest.raises(ValueError, match="track_sensor_angles_deg must be 19 angles"):
+        TorcsEnv(TRACK, track_sensor_angles_deg=[0.0])
+
+
+def test_bad_action_is_rejected(make_env):
+    env = make_env()
+    td = env.reset()
+    with pytest.raises(ValueError, match="action index out of range"):
+        env.step(td.set("action", torch.tensor(6)))
+
+
+def test_close_removes_the_temporary_folder_and_stops_torcs(make_env):
+    env = make_env()
+    env.reset()
+    pid, workdir = env.torcs_pid, env._link.torcs.workdir
+    assert workdir.is_dir()
+    env.close()
+    assert not workdir.exists()
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
