@@ -8,8 +8,9 @@ Measured in one run, each the median of ``--repeats`` timings:
 - ``raw``: the same bridge round trips (same socket, parser and process) without EnvBase;
 - ``noop_envbase``: an ``EnvBase`` with TorcsEnv's specs whose step does nothing but hand out a
   fresh copy of a zero tensordict, rolled out with the same policy.
-Also: two TorcsEnv workers in a ``ParallelEnv`` (total steps/s) and the time per reset (next race
-in the same TORCS process, and a fresh TORCS launch). Last line: ``torcs=N raw=M noop_envbase=K``.
+Also: two TorcsEnv workers in a ``ParallelEnv`` and in a ``SerialEnv`` (total steps/s), and the
+time per reset (the next race in the same TORCS process, and a fresh TORCS launch).
+Last line: ``torcs=N raw=M noop_envbase=K``.
 Timings on a shared 2-core VM are noisy; compare figures from the same run.
 """
 
@@ -22,7 +23,7 @@ import time
 
 import torch
 from tensordict import TensorDict
-from torchrl.envs import EnvBase, ParallelEnv
+from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
 
 from torchrl_srl.envs.actions import ACTION_TABLE
 from torchrl_srl.envs.torcs import TorcsEnv, protocol
@@ -136,13 +137,17 @@ def main() -> None:
     relaunch_env.close()
     print(f"reset: next race {next_race_s * 1e3:.1f} ms, fresh TORCS {relaunch_s * 1e3:.1f} ms")
 
-    workers = ParallelEnv(2, functools.partial(TorcsEnv, **kwargs))
-    workers.rollout(100, policy, break_when_any_done=False)
-    parallel_s = timed(
-        lambda: workers.rollout(args.steps, policy, break_when_any_done=False), args.repeats
-    )
-    workers.close()
-    print(f"2 workers (ParallelEnv): {2 * args.steps / parallel_s:.0f} steps/s in total")
+    for batched_cls in (ParallelEnv, SerialEnv):
+        workers = batched_cls(2, functools.partial(TorcsEnv, **kwargs))
+        workers.rollout(100, policy, break_when_any_done=False)
+        batched_s = timed(
+            lambda workers=workers: workers.rollout(args.steps, policy, break_when_any_done=False),
+            args.repeats,
+        )
+        workers.close()
+        print(
+            f"2 workers ({batched_cls.__name__}): {2 * args.steps / batched_s:.0f} steps/s in total"
+        )
 
     torcs, raw, noop_rate = (round(args.steps / s) for s in (torcs_s, raw_s, noop_s))
     print(f"torcs={torcs} raw={raw} noop_envbase={noop_rate}")

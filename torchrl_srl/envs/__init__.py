@@ -7,11 +7,13 @@ The shared core: :mod:`.constants` (shapes, keys, timing), :mod:`.actions` (the 
 
 from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, decode_action, validate_action
 from torchrl_srl.envs.rules import TerminationRules, reward
+from torchrl_srl.envs.torcs import TorcsEnv
 
 __all__ = [
     "ACTION_TABLE",
     "NUM_ACTIONS",
     "TerminationRules",
+    "TorcsEnv",
     "decode_action",
     "reward",
     "validate_action",

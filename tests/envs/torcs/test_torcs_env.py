@@ -277,3 +277,24 @@ def test_close_removes_the_temporary_folder_and_stops_torcs(make_env):
     assert not workdir.exists()
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+@pytest.mark.slow
+def test_multi_process_collector_runs_torcs_workers():
+    from torchrl.collectors import MultiSyncCollector
+
+    collector = MultiSyncCollector(
+        [functools.partial(TorcsEnv, TRACK)] * 2,
+        LaneKeepingPolicy(),
+        frames_per_batch=400,
+        total_frames=800,
+        auto_register_policy_transforms=False,
+    )
+    try:
+        batches = list(collector)
+    finally:
+        collector.shutdown()
+    assert len(batches) == 2
+    for batch in batches:
+        assert batch.numel() == 400
+        assert (batch["next", "state", "speed_mps"].max() > 10).item()
