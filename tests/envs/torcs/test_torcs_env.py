@@ -5,7 +5,9 @@ import logging
 import os
 import signal
 import socket
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 import torch
@@ -253,19 +255,36 @@ def test_two_workers_in_a_parallel_env():
 
 
 def test_bad_arguments_are_rejected_with_the_value():
+    leftovers = set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*"))
     with pytest.raises(ValueError, match=r"unknown TORCS track 'no-such-track'.*g-track-1"):
         TorcsEnv("no-such-track")
     with pytest.raises(ValueError, match="frame_skip must be a positive int, got 0"):
         TorcsEnv(TRACK, frame_skip=0)
     with pytest.raises(ValueError, match="track_sensor_angles_deg must be 19 angles"):
         TorcsEnv(TRACK, track_sensor_angles_deg=[0.0])
+    assert set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*")) == leftovers
 
 
-def test_bad_action_is_rejected(make_env):
+@pytest.mark.parametrize(
+    ("action", "reason"),
+    [
+        (torch.tensor(6), "action index out of range"),
+        (torch.tensor(-1), "action index out of range"),
+        (torch.tensor(1.0), "integer indices"),
+        (torch.tensor([0, 1]), "shape"),
+    ],
+)
+def test_bad_action_is_rejected_by_the_shared_check(make_env, action, reason):
     env = make_env()
     td = env.reset()
-    with pytest.raises(ValueError, match="action index out of range"):
-        env.step(td.set("action", torch.tensor(6)))
+    with pytest.raises(ValueError, match=reason):
+        env.step(td.set("action", action))
+
+
+def test_action_with_a_trailing_unit_dim_is_accepted(make_env):
+    env = make_env()
+    td = env.reset()
+    assert not env.step(td.set("action", torch.tensor([4])))["next", "done"].item()
 
 
 def test_close_removes_the_temporary_folder_and_stops_torcs(make_env):

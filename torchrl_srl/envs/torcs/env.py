@@ -21,7 +21,7 @@ from tensordict import TensorDict
 from torchrl.data import Composite, TensorSpec, Unbounded
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import ACTION_TABLE, validate_action
+from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, validate_action
 from torchrl_srl.envs.constants import (
     CAR_DIM,
     CAR_KEY,
@@ -190,7 +190,12 @@ class TorcsEnv(EnvBase):
         )
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        steer, accel_brake = ACTION_TABLE[int(validate_action(tensordict.get("action"), ()))]
+        action = tensordict.get("action")
+        # Fast path for the canonical int64 scalar; anything else goes through the shared check.
+        index = action.item() if action.dtype is torch.int64 and action.dim() == 0 else -1
+        if not 0 <= index < NUM_ACTIONS:
+            index = int(validate_action(action, ()))
+        steer, accel_brake = ACTION_TABLE[index]
         link = self._link
         obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))
         if not isinstance(obs, protocol.Observation):

@@ -85,13 +85,12 @@ class TorcsProcess:
 
     def __init__(self, install: TorcsInstall, track: str, races_per_process: int) -> None:
         self.install = install
+        race = race_xml(track, track_category(install, track), races_per_process)  # checks track
         self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
         self.local_dir = self.workdir / "local"
         shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
         self.race_file = self.workdir / "race.xml"
-        self.race_file.write_text(
-            race_xml(track, track_category(install, track), races_per_process)
-        )
+        self.race_file.write_text(race)
         self.log_path = self.workdir / "torcs.log"
         self.proc: subprocess.Popen | None = None
         self.launches = 0

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 
@@ -133,10 +134,10 @@ class ObsLayout:
         return {name: slice(offset + s.start, offset + s.stop) for name, s in SCR_SLICES.items()}
 
 
-@dataclass(frozen=True)
-class Observation:
+class Observation(NamedTuple):
     """A parsed OBS: ``values`` is a float32 tensor of ``layout.n_floats`` values that owns its
-    memory (the receive buffer it was read into is never reused)."""
+    memory (the receive buffer it was read into is never reused). A NamedTuple: one is made per
+    step, and a frozen dataclass costs several times more to build."""
 
     episode: int
     step: int
@@ -145,8 +146,7 @@ class Observation:
     image: bytes
 
 
-@dataclass(frozen=True)
-class Bye:
+class Bye(NamedTuple):
     """TORCS ended the race by itself (episode, last step)."""
 
     episode: int
