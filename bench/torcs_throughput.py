@@ -79,13 +79,13 @@ def raw_round_trips(env: TorcsEnv, steps: int, policy: LaneKeepingPolicy) -> Non
             raise RuntimeError(f"raw loop fault: {obs}")
 
 
-class ResetTimer:
-    """Wraps ``env._reset`` to add up the time spent in resets during a rollout."""
+class CallTimer:
+    """Replaces ``owner.<name>`` by a wrapper that adds up the seconds spent in it."""
 
-    def __init__(self, env: TorcsEnv) -> None:
-        self.env, self.inner = env, env._reset
+    def __init__(self, owner, name: str) -> None:
+        self.inner = getattr(owner, name)
         self.seconds, self.count = 0.0, 0
-        env._reset = self
+        setattr(owner, name, self)
 
     def __call__(self, *args, **kwargs):
         start = time.perf_counter()
@@ -113,22 +113,29 @@ def main() -> None:
 
     env = TorcsEnv(**kwargs)
     noop = NoopEnv(env)
-    resets = ResetTimer(env)
+    resets, steps, acts = (
+        CallTimer(env, "_reset"),
+        CallTimer(env, "_step"),
+        CallTimer(env._link, "act"),
+    )
     noop.rollout(100, policy)
     env.rollout(100, policy, break_when_any_done=False)  # warm-up
     # Interleaved, so that the VM's slow and fast phases hit all three alike.
-    noop_times, raw_times, torcs_times = [], [], []
+    noop_times, raw_times, torcs_times, own_times = [], [], [], []
     for _ in range(args.repeats):
         noop_times.append(
             timed(lambda: noop.rollout(args.steps, policy, break_when_any_done=False), 1)
         )
         raw_times.append(timed(lambda: raw_round_trips(env, args.steps, policy), 1))
-        resets.seconds = 0.0
+        resets.seconds = steps.seconds = acts.seconds = 0.0
         start = time.perf_counter()
         env.rollout(args.steps, policy, break_when_any_done=False)
         torcs_times.append(time.perf_counter() - start - resets.seconds)
+        own_times.append((steps.seconds - acts.seconds) / args.steps)
     noop_s, raw_s, torcs_s = map(statistics.median, (noop_times, raw_times, torcs_times))
     print(f"resets during the rollouts: {resets.count}, faults: {env.faults}")
+    own_us = statistics.median(own_times) * 1e6
+    print(f"TorcsEnv._step's own work (outside the bridge round trip): {own_us:.0f} us/step")
 
     next_race_s = timed(env.reset, args.resets)
     env.close()
