@@ -230,6 +230,28 @@ def test_garbled_and_stale_datagrams_are_counted_and_dropped(make_env, caplog):
     assert env.faults == 0 and not td["done"].item()
 
 
+def test_the_bridge_never_applies_a_stale_or_foreign_action(make_env):
+    # TORCS is deterministic, so replies for other steps or episodes (full throttle, hard left)
+    # sent ahead of every real one must leave the trajectory bit-identical.
+    def drive(env, inject):
+        td = env.reset()
+        policy, states = LaneKeepingPolicy(), []
+        for _ in range(60):
+            link = env._link
+            if inject:
+                others = [(link.episode, link.step + 1), (link.episode + 7, link.step)]
+                if link.step > 0:
+                    others.append((link.episode, link.step - 1))
+                for episode, step in others:
+                    link.send(protocol.encode_act(episode, step, 1.0, 1.0, 0.0))
+            td = env.step(policy(td))["next"]
+            states.append(td["state"].clone())
+        return torch.stack(states)
+
+    clean, injected = drive(make_env(), False), drive(make_env(), True)
+    assert (clean == injected).all()
+
+
 def test_two_envs_at_once_in_a_serial_env():
     envs = SerialEnv(2, functools.partial(TorcsEnv, TRACK))
     try:
