@@ -2,7 +2,8 @@
 
 The same interface as the procedural stand-in — action table, reward (eq. 12), termination rules,
 ``track``/``car``/``state`` keys and specs, all from the shared env core — plus the SCR sensor set
-under ``("scr", <SCR name>)`` in SCR's own units and signs.
+under ``"scr"`` in SCR's own units and signs (one packed tensor, or ``("scr", <SCR name>)``
+entries with ``named_scr=True``).
 
 One env drives one car in one ``torcs-bin`` process through the bridge robot, in strict lockstep
 over a loopback UDP socket this env binds on a free port. A TORCS process runs an event of
@@ -77,10 +78,10 @@ class TorcsEnv(EnvBase):
             before the episode is truncated and TORCS relaunched.
         races_per_process: races (episodes) per TORCS process before it is relaunched.
         track_sensor_angles_deg: the NUM_TRACK_SENSORS range finder angles, + to the left.
-        named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order (default;
-            ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)`` entries. Sixteen more
-            leaves per step cost TorchRL about as much as the whole TORCS round trip, hence the
-            packed default.
+        named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order
+            (default; ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)``
+            entries. Sixteen more leaves per step cost TorchRL about as much as the whole TORCS
+            round trip, hence the packed default.
         bridge_watchdog_s: the bridge exits TORCS after this long without a reply (so an
             abandoned TORCS never lingers); a later step or reset relaunches it.
         install_prefix: where the installer put TORCS's private files (default: its default).
@@ -121,6 +122,8 @@ class TorcsEnv(EnvBase):
             or races_per_process < 1
         ):
             raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
+        if rules is not None and not isinstance(rules, TerminationRules):
+            raise ValueError(f"rules must be a TerminationRules, got {type(rules).__name__}")
         angles = tuple(float(a) for a in track_sensor_angles_deg)
         if len(angles) != NUM_TRACK_SENSORS or not all(-180.0 <= a <= 180.0 for a in angles):
             raise ValueError(
