@@ -71,3 +71,23 @@ def test_installation_writes_nothing_into_the_system_torcs_folders():
     assert not (found.system_lib_dir / "drivers" / "srl_bridge").exists()
     assert not (found.data_dir / "drivers" / "srl_bridge").exists()
     assert found.bridge_so.is_relative_to(default_prefix().resolve())
+
+
+@pytest.mark.parametrize(
+    ("entry", "wanted"),
+    [
+        ("Types: deb\nURIs: http://deb.debian.org/debian\nSuites: bookworm", True),
+        ("deb http://archive.ubuntu.com/ubuntu jammy universe", True),
+        ("Types: deb\nURIs: https://deb.nodesource.com/node_20.x\nSuites: nodistro", False),
+        ("deb https://packages.cloud.google.com/apt cloud-sdk-bookworm main", False),
+    ],
+)
+def test_deb_src_entries_come_only_from_distribution_archives(entry, wanted):
+    assert install._is_distribution(entry) is wanted
+
+
+@pytest.mark.torcs  # a machine with TORCS installed has Debian/Ubuntu apt sources
+def test_this_machines_apt_sources_give_deb_src_entries():
+    text = install._deb_src_lists()
+    assert "Types: deb-src" in text
+    assert "Types: deb\n" not in text

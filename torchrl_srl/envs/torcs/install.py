@@ -112,18 +112,23 @@ def _torcs_file(name: str) -> Path:
     )
 
 
+def _is_distribution(entry: str) -> bool:
+    """A Debian or Ubuntu archive (third-party repositories publish no torcs sources)."""
+    return bool(re.search(r"^(URIs:|deb ).*\b(debian|ubuntu)\b", entry, re.M | re.I))
+
+
 def _deb_src_lists() -> str:
     """The system's apt sources turned into deb-src entries (deb822 and one-line formats)."""
     entries: list[str] = []
     for path in sorted(Path("/etc/apt/sources.list.d").glob("*.sources")):
         for stanza in path.read_text().split("\n\n"):
-            if re.search(r"^Types:.*\bdeb\b", stanza, re.M) and "debian" in stanza:
+            if re.search(r"^Types:.*\bdeb\b", stanza, re.M) and _is_distribution(stanza):
                 entries.append(re.sub(r"^Types:.*$", "Types: deb-src", stanza, flags=re.M))
     one_line = [Path("/etc/apt/sources.list"), *Path("/etc/apt/sources.list.d").glob("*.list")]
     for path in one_line:
         if path.is_file():
             for line in path.read_text().splitlines():
-                if line.startswith("deb ") and "debian" in line:
+                if line.startswith("deb ") and _is_distribution(line):
                     entries.append("Types: deb-src\n" + _one_line_to_deb822(line[4:]))
     if not entries:
         raise InstallError("no Debian apt source found in /etc/apt to derive a deb-src entry from")
