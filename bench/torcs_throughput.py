@@ -1,6 +1,6 @@
 """Steps per second of one TorcsEnv in ``rollout`` against the raw bridge and TorchRL's own cost.
 
-    PYTHONPATH=. python bench/torcs_throughput.py [--steps 5000] [--track g-track-1]
+    PYTHONPATH=. python bench/torcs_throughput.py [--steps 5000] [--track g-track-1] [--pin-cpu 0]
 
 Measured in one run, each the median of ``--repeats`` timings:
 - ``torcs``: ``TorcsEnv.rollout`` with the scripted lane-keeping policy; time spent in resets is
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import statistics
 import time
 
@@ -104,11 +105,21 @@ def main() -> None:
     parser.add_argument("--frame-skip", type=int, default=None, help="default: the env's")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     parser.add_argument("--resets", type=int, default=10)
+    parser.add_argument(
+        "--pin-cpu",
+        type=int,
+        default=None,
+        help="pin this process and its TORCS to one CPU (lockstep: no cross-CPU wake-ups); "
+        "the two-worker figures are then skipped",
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     kwargs = {"track": args.track}
     if args.frame_skip is not None:
         kwargs["frame_skip"] = args.frame_skip
+    if args.pin_cpu is not None:
+        os.sched_setaffinity(0, {args.pin_cpu})
+        kwargs["torcs_cpus"] = (args.pin_cpu,)
     policy = LaneKeepingPolicy()
 
     env = TorcsEnv(**kwargs)
@@ -144,7 +155,7 @@ def main() -> None:
     relaunch_env.close()
     print(f"reset: next race {next_race_s * 1e3:.1f} ms, fresh TORCS {relaunch_s * 1e3:.1f} ms")
 
-    for batched_cls in (ParallelEnv, SerialEnv):
+    for batched_cls in (ParallelEnv, SerialEnv) if args.pin_cpu is None else ():
         workers = batched_cls(2, functools.partial(TorcsEnv, **kwargs))
         workers.rollout(100, policy, break_when_any_done=False)
         batched_s = timed(

@@ -309,6 +309,17 @@ def test_action_with_a_trailing_unit_dim_is_accepted(make_env):
     assert not env.step(td.set("action", torch.tensor([4])))["next", "done"].item()
 
 
+def test_torcs_cpus_sets_the_affinity_of_torcs_only(make_env):
+    cpu = min(os.sched_getaffinity(0))
+    before = os.sched_getaffinity(0)
+    env = make_env(torcs_cpus=[cpu])
+    env.reset()
+    assert os.sched_getaffinity(env.torcs_pid) == {cpu}
+    assert os.sched_getaffinity(0) == before
+    with pytest.raises(ValueError, match="torcs_cpus must be a non-empty set"):
+        TorcsEnv(TRACK, torcs_cpus=[10_000])
+
+
 def test_close_removes_the_temporary_folder_and_stops_torcs(make_env):
     env = make_env()
     env.reset()

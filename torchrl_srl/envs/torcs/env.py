@@ -15,6 +15,7 @@ exiting) end the episode as truncated, are logged, and the next ``reset`` relaun
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 
 import torch
@@ -84,6 +85,10 @@ class TorcsEnv(EnvBase):
             round trip, hence the packed default.
         bridge_watchdog_s: the bridge exits TORCS after this long without a reply (so an
             abandoned TORCS never lingers); a later step or reset relaunches it.
+        torcs_cpus: CPUs the TORCS process may run on (default: any). Lockstep means the env and
+            TORCS never run at the same time, so putting TORCS on the CPU the Python process is
+            pinned to saves a cross-CPU wake-up per message (``bench/torcs_throughput.py
+            --pin-cpu``). This sets TORCS's affinity only, never the caller's.
         install_prefix: where the installer put TORCS's private files (default: its default).
         device: where the output tensors live.
 
@@ -107,6 +112,7 @@ class TorcsEnv(EnvBase):
         track_sensor_angles_deg: Sequence[float] = TRACK_SENSOR_ANGLES_DEG,
         named_scr: bool = False,
         bridge_watchdog_s: float = 300.0,
+        torcs_cpus: Sequence[int] | None = None,
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
     ) -> None:
@@ -130,6 +136,15 @@ class TorcsEnv(EnvBase):
                 f"track_sensor_angles_deg must be {NUM_TRACK_SENSORS} angles in [-180, 180], "
                 f"got {track_sensor_angles_deg!r}"
             )
+        cpus = None
+        if torcs_cpus is not None:
+            cpus = frozenset(torcs_cpus)
+            available = os.sched_getaffinity(0)
+            if not cpus or not all(isinstance(c, int) for c in cpus) or not cpus <= available:
+                raise ValueError(
+                    f"torcs_cpus must be a non-empty set of the CPUs this process may use "
+                    f"({sorted(available)}), got {torcs_cpus!r}"
+                )
         # Load the installation before EnvBase is set up: a missing robot is the likeliest error.
         self._install: TorcsInstall = load_install(install_prefix)
         super().__init__(device=device, batch_size=torch.Size([]))
@@ -164,6 +179,7 @@ class TorcsEnv(EnvBase):
             bridge_env=bridge_env,
             races_per_process=races_per_process,
             receive_timeout_s=self.receive_timeout_s,
+            torcs_cpus=cpus,
         )
         # The payload split in one call: car, track_pos, angle, speed, distance, elapsed, track,
         # curvature ahead, SCR block (protocol.h's order).

@@ -38,11 +38,13 @@ class BridgeLink:
         bridge_env: dict[str, str],
         races_per_process: int,
         receive_timeout_s: float,
+        torcs_cpus: frozenset[int] | None = None,
     ) -> None:
         self.layout = layout
         self.races_per_process = races_per_process
         self.receive_timeout_s = receive_timeout_s
-        self.torcs = TorcsProcess(install, track, races_per_process)  # checks the track first
+        # TorcsProcess checks the track before anything is created.
+        self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
         self.sock.settimeout(POLL_S)

@@ -83,8 +83,15 @@ def race_xml(track: str, category: str, races: int) -> str:
 class TorcsProcess:
     """A temporary folder (local directory, race file, log) and at most one ``torcs-bin`` in it."""
 
-    def __init__(self, install: TorcsInstall, track: str, races_per_process: int) -> None:
+    def __init__(
+        self,
+        install: TorcsInstall,
+        track: str,
+        races_per_process: int,
+        cpus: frozenset[int] | None = None,
+    ) -> None:
         self.install = install
+        self.cpus = cpus
         race = race_xml(track, track_category(install, track), races_per_process)  # checks track
         self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
         self.local_dir = self.workdir / "local"
@@ -126,6 +133,9 @@ class TorcsProcess:
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
             )
+        if self.cpus is not None:
+            with contextlib.suppress(ProcessLookupError):  # it may already have failed
+                os.sched_setaffinity(self.proc.pid, self.cpus)
         self.launches += 1
 
     @property
