@@ -8,12 +8,14 @@ The shared core: :mod:`.constants` (shapes, keys, timing), :mod:`.actions` (the 
 from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, decode_action, validate_action
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.envs.rules import TerminationRules, reward
+from torchrl_srl.envs.torcs import TorcsEnv
 
 __all__ = [
     "ACTION_TABLE",
     "NUM_ACTIONS",
     "ProceduralRacingEnv",
     "TerminationRules",
+    "TorcsEnv",
     "decode_action",
     "reward",
     "validate_action",
