@@ -3,24 +3,20 @@
     python recipes/alt_torcs.py                      # the procedural stand-in, paper settings
     python recipes/alt_torcs.py srl.qfix_coef=0      # alt without Q-fix
     python recipes/alt_torcs.py env.backend=torcs env.train_track=g-track-1 \
-        'env.test_tracks=[e-track-2,e-track-3,e-track-4]'
-    python recipes/alt_torcs.py budget=smoke         # the whole pipeline in under 2 minutes
+        'env.test_tracks=[e-track-2,e-track-3,e-track-4]' 'env.modalities=[track,car]'
+    python recipes/alt_torcs.py budget=smoke         # the whole pipeline in seconds
     python recipes/alt_torcs.py resume=runs/alt_torcs/<date>/<time>
 """
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.training import train
+from torchrl_srl.integration.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="alt_torcs", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    result = train(cfg, run_dir=cfg.run_dir or HydraConfig.get().runtime.output_dir)
-    print(
-        f"done: {result['env_steps']} env steps, {result['num_updates']} updates in {result['run_dir']}"
-    )
+    run_recipe(cfg)
 
 
 if __name__ == "__main__":

@@ -6,18 +6,15 @@ python recipes/pretrain_torcs.py method=rl budget=smoke
 """
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from torchrl_srl.integration.pretraining import pretrain_and_train
+from torchrl_srl.integration.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="pretrain_torcs", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    result = pretrain_and_train(cfg, run_dir=cfg.run_dir or HydraConfig.get().runtime.output_dir)
-    print(
-        f"done: {result['env_steps']} env steps, {result['num_updates']} updates in {result['run_dir']}"
-    )
+    run_recipe(cfg, pretrain_and_train)
 
 
 if __name__ == "__main__":

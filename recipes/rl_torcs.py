@@ -1,26 +1,19 @@
-"""alt (§III-B, eq. 10-11): SRL phases with Q-fix alternating with RL phases on the same batches.
+"""rl (§II-A, eq. 2): double DQN on the shared multimodal encoder, no SRL terms.
 
-    python recipes/rl_torcs.py                      # the procedural stand-in, paper settings
-    python recipes/rl_torcs.py srl.qfix_coef=0      # alt without Q-fix
-    python recipes/rl_torcs.py env.backend=torcs env.train_track=g-track-1 \
-        'env.test_tracks=[e-track-2,e-track-3,e-track-4]'
-    python recipes/rl_torcs.py budget=smoke         # the whole pipeline in under 2 minutes
-    python recipes/rl_torcs.py resume=runs/rl_torcs/<date>/<time>
+python recipes/rl_torcs.py                       # the procedural stand-in, paper settings
+python recipes/rl_torcs.py buffer.sample_reuse=32  # §V's experience-reuse study
+python recipes/rl_torcs.py budget=smoke
 """
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.training import train
+from torchrl_srl.integration.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="rl_torcs", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    result = train(cfg, run_dir=cfg.run_dir or HydraConfig.get().runtime.output_dir)
-    print(
-        f"done: {result['env_steps']} env steps, {result['num_updates']} updates in {result['run_dir']}"
-    )
+    run_recipe(cfg)
 
 
 if __name__ == "__main__":

@@ -1,26 +1,19 @@
-"""alt (§III-B, eq. 10-11): SRL phases with Q-fix alternating with RL phases on the same batches.
+"""sim (§III-A, eq. 9): the RL loss plus c_SRL times the weighted SRL terms, one step per batch.
 
-    python recipes/sim_torcs.py                      # the procedural stand-in, paper settings
-    python recipes/sim_torcs.py srl.qfix_coef=0      # alt without Q-fix
-    python recipes/sim_torcs.py env.backend=torcs env.train_track=g-track-1 \
-        'env.test_tracks=[e-track-2,e-track-3,e-track-4]'
-    python recipes/sim_torcs.py budget=smoke         # the whole pipeline in under 2 minutes
-    python recipes/sim_torcs.py resume=runs/sim_torcs/<date>/<time>
+python recipes/sim_torcs.py                      # the procedural stand-in, paper settings
+python recipes/sim_torcs.py srl.srl_coef=0.05    # §V's sensitivity study
+python recipes/sim_torcs.py budget=smoke
 """
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.training import train
+from torchrl_srl.integration.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="sim_torcs", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    result = train(cfg, run_dir=cfg.run_dir or HydraConfig.get().runtime.output_dir)
-    print(
-        f"done: {result['env_steps']} env steps, {result['num_updates']} updates in {result['run_dir']}"
-    )
+    run_recipe(cfg)
 
 
 if __name__ == "__main__":
