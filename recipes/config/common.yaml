@@ -19,6 +19,7 @@ env:
   grace_period_s: 5.0    # §IV "when the car stops after an initial grace period" (ours: 5 s)
   stop_speed_mps: 0.5    # ours: below this speed the car counts as stopped
   max_episode_steps: 2000  # ours: truncation (bootstrapped), a lap takes ~700-1500 steps
+  runoff_m: 5.0          # stand-in only: a barrier this far beyond each road edge stops the car
 
 model:
   embedding_dim: 30      # §IV: 30-d shared state representation
@@ -41,6 +42,12 @@ srl:
   # 0 is the paper's "alt without Q-fix".
   qfix_coef: auto
   alt_phase_updates: 256 # ours: most updates per alt phase (bounds the pre-drawn experiences)
+
+collector:
+  # ours (the paper is silent; Nature DQN does the same with a uniform policy): random actions
+  # for the first steps. From a standing start an untrained greedy policy that brakes never
+  # moves the car, standing still earns 0, and Q-learning gets no signal to drive at all.
+  init_random_steps: 2000
 
 rl:
   gamma: 0.95            # appendix: discount factor

@@ -28,6 +28,7 @@ def make_env(
     rules: TerminationRules,
     device: str | torch.device = "cpu",
     seed: int | None = None,
+    runoff_m: float = 5.0,
 ) -> EnvBase:
     """``num_envs`` cars on ``track`` with the ``procedural`` stand-in or real ``torcs``.
 
@@ -48,6 +49,7 @@ def make_env(
             device=device,
             frame_skip=frame_skip,
             rules=rules,
+            runoff_m=runoff_m,
         )
     else:
         from torchrl_srl.envs.torcs import TorcsEnv

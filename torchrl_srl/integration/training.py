@@ -144,6 +144,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         frame_skip=cfg.env.frame_skip,
         rules=rules,
         device=cfg.device,
+        runoff_m=cfg.env.runoff_m,
     )
     env = make_env(
         track=cfg.env.train_track,
@@ -216,6 +217,10 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         total_frames=-1,
         trajs_per_batch=cfg.env.num_envs,
         traj_format="cat",
+        # Uniform random actions first (counted from the run's start, so not again on resume):
+        # an untrained greedy policy whose argmax happens to be "brake" never moves the car, and
+        # standing still earns exactly 0, so Q-learning would get no signal to drive at all.
+        init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         auto_register_policy_transforms=False,
     )
     progress = tqdm(

@@ -2,6 +2,8 @@
 # The whole pipeline in well under 2 minutes on 2 cores: collection, every loss term, one
 # evaluation, logs and a checkpoint. Used by the tests.
 total_steps: 600
+collector:
+  init_random_steps: 100
 buffer:
   min_size: 64
   sample_reuse: 1
