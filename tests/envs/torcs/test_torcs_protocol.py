@@ -44,6 +44,7 @@ def test_c_header_and_python_state_the_same_format():
     assert c["SRL_SCR_FLOATS"] == protocol.SCR_FLOATS
     assert c["SRL_MAX_TRACK"] == protocol.MAX_TRACK
     assert c["SRL_MAX_LOOKAHEAD"] == protocol.MAX_LOOKAHEAD
+    assert c["SRL_MAX_PIXELS"] == protocol.MAX_PIXELS
     # The SCR block: protocol.h's SRL_S_<NAME> offsets are the Python field order.
     snake = {name: re.sub(r"(?<!^)(?=[A-Z])", "_", name).upper() for name, _ in protocol.SCR_FIELDS}
     for name, index in protocol.SCR_SLICES.items():
@@ -72,12 +73,24 @@ def test_valid_observation_parses_to_its_values():
     assert isinstance(message, protocol.Observation)
     assert (message.episode, message.step, message.flags) == (3, 7, protocol.FLAG_LAP_COMPLETE)
     assert message.values.tolist() == [float(i) for i in range(LAYOUT.n_floats)]
-    assert message.image == b""
+    assert message.image.numel() == 0
 
 
-def test_optional_image_payload_is_carried_after_the_values():
-    message = parse_bytes(obs_datagram(image=b"\x01\x02\x03"))
-    assert message.image == b"\x01\x02\x03"
+def test_camera_image_is_carried_after_the_values():
+    layout = protocol.ObsLayout(LAYOUT.n_track, LAYOUT.n_lookahead, pixels=2)
+    image = bytes(range(12))
+    message = parse_bytes(obs_datagram(layout=layout, image=image), layout)
+    assert message.image.dtype == torch.uint8
+    assert bytes(message.image.numpy()) == image
+    assert message.values.tolist() == [float(i) for i in range(layout.n_floats)]
+
+
+def test_image_of_the_wrong_size_is_rejected_with_both_sizes():
+    layout = protocol.ObsLayout(LAYOUT.n_track, LAYOUT.n_lookahead, pixels=2)
+    with pytest.raises(protocol.ProtocolError, match="3-byte image, expected 12"):
+        parse_bytes(obs_datagram(layout=layout, image=b"abc"), layout)
+    with pytest.raises(protocol.ProtocolError, match="expected 0"):
+        parse_bytes(obs_datagram(image=b"abc"))
 
 
 def test_bye_parses():

@@ -11,6 +11,10 @@ over a loopback UDP socket this env binds on a free port. A TORCS process runs a
 the next episode (a few ms), and a fresh process is launched when the event is used up, after a
 fault, or when TORCS ended a race by itself. Faults (no reply within ``receive_timeout_s``, TORCS
 exiting) end the episode as truncated, are logged, and the next ``reset`` relaunches TORCS.
+
+With ``pixels=True`` TORCS runs its GUI on a virtual display of its own (Xvfb) and the bridge
+renders the driver's view of every observed state itself (see ``bridge/srl_bridge.cpp``), so that
+``"pixels"`` (uint8, 3 x 64 x 64) shows the same simulation step as the sensors.
 """
 
 from __future__ import annotations
@@ -29,7 +33,10 @@ from torchrl_srl.envs.constants import (
     CAR_KEY,
     CURVATURE_LOOKAHEAD_M,
     DEFAULT_FRAME_SKIP,
+    IMAGE_CHANNELS,
+    IMAGE_SIZE,
     NUM_TRACK_SENSORS,
+    PIXELS_KEY,
     STATE_KEY,
     TRACK_KEY,
     TRACK_SENSOR_ANGLES_DEG,
@@ -73,11 +80,16 @@ class TorcsEnv(EnvBase):
 
     Args:
         track: any installed TORCS track by name (``g-track-1``, ``e-track-3``, ``forza``, ...).
+        pixels: also observe the driver's-eye camera, ``"pixels"`` uint8 (3, 64, 64), rows top
+            first, from the same step as the sensors. Runs GUI TORCS on its own Xvfb display
+            (software OpenGL: much slower than console mode, see ``bench/torcs_pixels.py``).
         frame_skip: robot periods (ROBOT_PERIOD_S each) one action is held for.
         rules: termination rules (shared with the stand-in).
         receive_timeout_s: longest wait for TORCS's reply to one step (or for a race to start)
             before the episode is truncated and TORCS relaunched.
-        races_per_process: races (episodes) per TORCS process before it is relaunched.
+        races_per_process: races (episodes) per TORCS process before it is relaunched (default 50;
+            with ``pixels`` always 1: GUI TORCS cannot go on to the next race of its event after
+            the bridge ended one, so every reset relaunches it).
         track_sensor_angles_deg: the NUM_TRACK_SENSORS range finder angles, + to the left.
         named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order
             (default; ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)``
@@ -105,10 +117,11 @@ class TorcsEnv(EnvBase):
         self,
         track: str = "g-track-1",
         *,
+        pixels: bool = False,
         frame_skip: int = DEFAULT_FRAME_SKIP,
         rules: TerminationRules | None = None,
         receive_timeout_s: float = 10.0,
-        races_per_process: int = 50,
+        races_per_process: int | None = None,
         track_sensor_angles_deg: Sequence[float] = TRACK_SENSOR_ANGLES_DEG,
         named_scr: bool = False,
         bridge_watchdog_s: float = 300.0,
@@ -122,12 +135,21 @@ class TorcsEnv(EnvBase):
             raise ValueError(f"receive_timeout_s must be > 0 s, got {receive_timeout_s!r}")
         if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
             raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
+        if races_per_process is None:
+            races_per_process = 1 if pixels is True else 50
         if (
             isinstance(races_per_process, bool)
             or not isinstance(races_per_process, int)
             or races_per_process < 1
         ):
             raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
+        if pixels is True and races_per_process != 1:
+            raise ValueError(
+                f"races_per_process must be 1 with pixels=True (GUI TORCS is relaunched at every "
+                f"reset), got {races_per_process!r}"
+            )
+        if not isinstance(pixels, bool):
+            raise ValueError(f"pixels must be a bool, got {pixels!r}")
         if rules is not None and not isinstance(rules, TerminationRules):
             raise ValueError(f"rules must be a TerminationRules, got {type(rules).__name__}")
         angles = tuple(float(a) for a in track_sensor_angles_deg)
@@ -153,18 +175,22 @@ class TorcsEnv(EnvBase):
         self.rules = rules if rules is not None else TerminationRules()
         self.receive_timeout_s = float(receive_timeout_s)
         self.races_per_process = races_per_process
-        self.layout = protocol.ObsLayout(NUM_TRACK_SENSORS, len(CURVATURE_LOOKAHEAD_M))
+        self.pixels = pixels
+        self.layout = protocol.ObsLayout(
+            NUM_TRACK_SENSORS, len(CURVATURE_LOOKAHEAD_M), IMAGE_SIZE if pixels else 0
+        )
         bridge_env = {
             "SRL_BRIDGE_FRAME_SKIP": str(frame_skip),
             "SRL_BRIDGE_WATCHDOG_S": repr(float(bridge_watchdog_s)),
             "SRL_BRIDGE_TRACK_ANGLES": ",".join(repr(a) for a in angles),
             "SRL_BRIDGE_LOOKAHEAD": ",".join(repr(float(d)) for d in CURVATURE_LOOKAHEAD_M),
             "SRL_BRIDGE_RANGE_M": repr(TRACK_SENSOR_RANGE_M),
+            "SRL_BRIDGE_PIXELS": str(self.layout.pixels),
         }
 
         self.observation_spec = make_observation_spec(
             (),
-            pixels=False,
+            pixels=pixels,
             extra={SCR_KEY: make_scr_spec(named_scr, self.device)},
             device=self.device,
         )
@@ -201,7 +227,7 @@ class TorcsEnv(EnvBase):
             if isinstance(obs, protocol.Observation):
                 no = torch.zeros(1, dtype=torch.bool)
                 return self._observation_td(
-                    obs.values.split_with_sizes(self._sizes), no, no.clone()
+                    obs.values.split_with_sizes(self._sizes), no, no.clone(), obs.image
                 )
             link.fault(f"no first observation at reset (attempt {attempt}): {obs}")
         raise TorcsFaultError(
@@ -221,7 +247,9 @@ class TorcsEnv(EnvBase):
             # A fault: the episode ends here, truncated, with the last observation and no reward.
             link.fault(obs)
             parts = link.last_values.split_with_sizes(self._sizes)
-            td = self._observation_td(parts, self._false.clone(), self._true.clone())
+            td = self._observation_td(
+                parts, self._false.clone(), self._true.clone(), link.last_image
+            )
             td.set("reward", torch.zeros(1, device=self.device))
             return td
         parts = obs.values.split_with_sizes(self._sizes)
@@ -232,7 +260,7 @@ class TorcsEnv(EnvBase):
             truncated = self._true.clone()  # the agent could learn to avoid
         else:
             truncated = self.rules.truncated(torch.tensor([obs.step]))
-        td = self._observation_td(parts, terminated, truncated)
+        td = self._observation_td(parts, terminated, truncated, obs.image)
         rew = reward(speed, angle, track_pos)
         td.set("reward", rew if self._cpu else rew.to(self.device))
         return td
@@ -261,7 +289,11 @@ class TorcsEnv(EnvBase):
     # Built with TensorDict._new_unsafe from views of one per-step float tensor: the public
     # constructor's checks cost more than the whole TORCS round trip (bench/torcs_throughput.py).
     def _observation_td(
-        self, parts: Sequence[torch.Tensor], terminated: torch.Tensor, truncated: torch.Tensor
+        self,
+        parts: Sequence[torch.Tensor],
+        terminated: torch.Tensor,
+        truncated: torch.Tensor,
+        image: torch.Tensor,
     ) -> TensorDict:
         car, track_pos, angle, speed, distance, _, track, curvature, scr = parts
         unscalar = torch.Size([])
@@ -279,18 +311,20 @@ class TorcsEnv(EnvBase):
             scr = TensorDict._new_unsafe(
                 {name: scr[s] for name, s in self._scr_slices}, batch_size=unscalar
             )
-        td = TensorDict._new_unsafe(
-            {
-                TRACK_KEY: track,
-                CAR_KEY: car,
-                STATE_KEY: state,
-                SCR_KEY: scr,
-                "terminated": terminated,
-                "truncated": truncated,
-                "done": terminated | truncated,
-            },
-            batch_size=unscalar,
-        )
+        entries = {
+            TRACK_KEY: track,
+            CAR_KEY: car,
+            STATE_KEY: state,
+            SCR_KEY: scr,
+            "terminated": terminated,
+            "truncated": truncated,
+            "done": terminated | truncated,
+        }
+        if self.pixels:  # the wire's rows x columns x RGB, as channels first
+            entries[PIXELS_KEY] = image.view(IMAGE_SIZE, IMAGE_SIZE, IMAGE_CHANNELS).permute(
+                2, 0, 1
+            )
+        td = TensorDict._new_unsafe(entries, batch_size=unscalar)
         return td if self._cpu else td.to(self.device)
 
     def close(self, *, raise_if_closed: bool = True) -> None:

@@ -3,7 +3,10 @@
 Idempotent; each step is skipped when its result is already there:
 
 1. Debian packages: ``torcs`` (the simulator), ``g++``, ``libplib-dev`` (``plib/sg.h``, included by
-   TORCS's ``car.h``) and ``xz-utils``, through apt-get (as root, or through sudo).
+   TORCS's ``car.h``) and ``xz-utils``; for camera images (``TorcsEnv(pixels=True)``, GUI TORCS on
+   a virtual display) also ``xvfb``, ``xdotool`` (the key presses that start a race from the
+   menus), ``libgl1-mesa-dri`` (software OpenGL) and ``libgl-dev`` (``GL/gl.h`` for the bridge);
+   through apt-get (as root, or through sudo).
 2. The TORCS 1.3.7 headers. Debian ships no torcs-dev package, so they come from Debian's own
    source package (fetched with a private deb-src list, nothing changed in /etc/apt); only the
    header folders are extracted and cached under the prefix, the source tarball is then deleted.
@@ -35,6 +38,8 @@ from torchrl_srl.envs.torcs.paths import (
 )
 
 PACKAGES = ("torcs", "g++", "libplib-dev", "xz-utils")
+#: What GUI TORCS with camera images needs on top (see TorcsEnv's ``pixels``).
+PIXEL_PACKAGES = ("xvfb", "xdotool", "libgl1-mesa-dri", "libgl-dev")
 TORCS_UPSTREAM_VERSION = "1.3.7"
 #: Header folders of the TORCS source tree the bridge includes.
 HEADER_DIRS = (
@@ -92,9 +97,10 @@ def ensure_packages() -> None:
         raise InstallError(
             "no apt-get/dpkg: the TORCS backend needs a Debian-based system (Debian's torcs 1.3.7)"
         )
-    missing = [p for p in PACKAGES if p not in installed_packages(PACKAGES)]
+    wanted = PACKAGES + PIXEL_PACKAGES
+    missing = [p for p in wanted if p not in installed_packages(wanted)]
     if not missing:
-        _log(f"packages present: {', '.join(PACKAGES)}")
+        _log(f"packages present: {', '.join(wanted)}")
         return
     _log(f"installing {', '.join(missing)} with apt-get")
     env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}

@@ -44,7 +44,7 @@ class BridgeLink:
         self.races_per_process = races_per_process
         self.receive_timeout_s = receive_timeout_s
         # TorcsProcess checks the track before anything is created.
-        self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus)
+        self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus, layout.pixels)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
         self.sock.settimeout(POLL_S)
@@ -55,6 +55,7 @@ class BridgeLink:
         self.awaiting_reply = False  # the bridge blocks on our reply to OBS(episode, step)
         self.races_left = 0
         self.last_values = None  # float32 payload of the last OBS
+        self.last_image = None  # its camera image (uint8, empty without a camera)
         #: Datagrams the parser rejected, stale ones discarded, faults recovered from.
         self.garbled_datagrams = 0
         self.stale_datagrams = 0
@@ -98,13 +99,16 @@ class BridgeLink:
         deadline = time.monotonic() + self.receive_timeout_s
         layout = self.layout
         sock = self.sock
-        size = layout.size + 1  # one spare byte: an oversized datagram reaches the parser whole
+        # One spare byte: an oversized datagram reaches the parser whole.
+        size = layout.size + layout.image_bytes + 1
         while True:
             # A fresh buffer per datagram: the tensors handed out are views of it.
             buffer = torch.empty(size, dtype=torch.uint8)
             try:
                 length, peer = sock.recvfrom_into(buffer.numpy())
             except TimeoutError:
+                if step == 0:
+                    self.torcs.press_start()  # GUI mode: walk the menus to the race
                 if not self.torcs.alive():
                     return f"torcs-bin exited with status {self.torcs.exit_status()}"
                 if time.monotonic() > deadline:
@@ -136,6 +140,7 @@ class BridgeLink:
             self.step = step
             self.awaiting_reply = True
             self.last_values = message.values
+            self.last_image = message.image
             return message
 
     def fault(self, reason: str) -> None:

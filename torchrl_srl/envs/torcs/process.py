@@ -1,4 +1,11 @@
-"""One console-mode ``torcs-bin`` process running the bridge robot, and its private directories.
+"""One ``torcs-bin`` process running the bridge robot, and its private directories.
+
+Console mode (``-r race.xml``) needs no display. With camera images (``pixels``) TORCS runs its GUI
+on a virtual X display of its own (one ``Xvfb`` per instance, display number chosen by Xvfb itself
+through ``-displayfd``, so instances never race for a number): the race file becomes the local
+directory's Quick Race, the window is the image size, the HUD and sound are switched off in the
+local config, and :meth:`TorcsProcess.press_start` presses Return (xdotool) to walk the menus
+(splash, main menu, Race, Quick Race, New Race) until the bridge reports the first observation.
 
 ``torcs-bin`` is started directly (the ``/usr/games/torcs`` wrapper hides crashes and always exits
 0), in its own session and process group, with a private local directory and race file in a
@@ -11,10 +18,13 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
+import select
 import shutil
 import signal
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -38,8 +48,14 @@ def track_category(install: TorcsInstall, track: str) -> str:
     raise ValueError(f"unknown TORCS track {track!r}; installed tracks: {', '.join(available)}")
 
 
-def race_xml(track: str, category: str, races: int) -> str:
-    """A console race file: ``races`` practice sessions in a row on one track, one bridge car."""
+class DisplayError(RuntimeError):
+    """GUI TORCS cannot be given a virtual display; the message names what is missing."""
+
+
+def race_xml(track: str, category: str, races: int, gui: bool = False) -> str:
+    """A race file: ``races`` practice sessions in a row on one track, one bridge car; with
+    ``gui`` the 3D view is drawn (display mode normal) and follows the bridge's car."""
+    display_mode = "normal" if gui else "results only"
     races_section = "\n".join(
         f'    <section name="{i}"><attstr name="name" val="{RACE_NAME}"/></section>'
         for i in range(1, races + 1)
@@ -66,11 +82,13 @@ def race_xml(track: str, category: str, races: int) -> str:
     <attstr name="type" val="practice"/>
     <attstr name="starting order" val="drivers list"/>
     <attstr name="restart" val="no"/>
-    <attstr name="display mode" val="results only"/>
+    <attstr name="display mode" val="{display_mode}"/>
     <attstr name="display results" val="no"/>
   </section>
   <section name="Drivers">
     <attnum name="maximum number" val="1"/>
+    <attstr name="focused module" val="{BRIDGE_NAME}"/>
+    <attnum name="focused idx" val="0"/>
     <section name="1">
       <attnum name="idx" val="0"/>
       <attstr name="module" val="{BRIDGE_NAME}"/>
@@ -80,8 +98,118 @@ def race_xml(track: str, category: str, races: int) -> str:
 """
 
 
+#: The 3D view of screen 0: the driver's-eye camera (list 0, camera 0), no mirror, no HUD
+#: (driver board, counter, leader board, debug info incl. the FPS counter, G graph, arcade board).
+_DISPLAY_SETTINGS = """
+      <attnum name="camera head list" val="0"/>
+      <attnum name="camera" val="2"/>
+      <attnum name="enable mirror" val="0"/>
+      <attnum name="driver board" val="0"/>
+      <attnum name="driver counter" val="0"/>
+      <attnum name="leader board" val="0"/>
+      <attnum name="debug info" val="0"/>
+      <attnum name="G graph" val="0"/>
+      <attnum name="arcade" val="0"/>
+      <attnum name="map mode" val="0"/>"""
+#: Screen 0's 3D view and the bridge car's own settings (which TORCS reads last): the
+#: driver's-eye camera (list 0, camera 0), no mirror, no HUD (driver board, counter, leader
+#: board, debug info with the FPS counter, G graph, arcade board).
+GRAPH_DISPLAY_MODE = f"""  <section name="Display Mode">
+    <section name="0">{_DISPLAY_SETTINGS}
+    </section>
+    <section name="{BRIDGE_NAME}">{_DISPLAY_SETTINGS}
+    </section>
+  </section>
+</params>"""
+
+
+def configure_gui(local_dir: Path, pixels: int) -> None:
+    """Edit a local directory's TORCS config for headless camera images of ``pixels`` square."""
+    config = local_dir / "config"
+    screen = config / "screen.xml"
+    text = screen.read_text()
+    text = re.sub(r'(<attnum name="x" val=")\d+', rf"\g<1>{pixels}", text)
+    text = re.sub(r'(<attnum name="y" val=")\d+', rf"\g<1>{pixels}", text)
+    screen.write_text(text)
+    graph = config / "graph.xml"
+    text = re.sub(r'\s*<section name="Display Mode">.*</params>', "", graph.read_text(), flags=re.S)
+    graph.write_text(text.replace("</params>", "") + "\n" + GRAPH_DISPLAY_MODE + "\n")
+    sound = config / "sound.xml"
+    sound.write_text(
+        re.sub(r'(<attstr name="state" val=")\w+', r"\g<1>disabled", sound.read_text())
+    )
+
+
+def _need_program(name: str, package: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        raise DisplayError(
+            f"TorcsEnv(pixels=True) needs {name} (Debian package {package}), which is not on PATH:"
+            " run `python -m torchrl_srl.envs.torcs.install`"
+        )
+    return path
+
+
+class VirtualDisplay:
+    """One ``Xvfb`` in its own process group, on a display number it picked itself."""
+
+    def __init__(self, side: int, log_path: Path, start_timeout_s: float = 10.0) -> None:
+        xvfb = _need_program("Xvfb", "xvfb")
+        read_fd, write_fd = os.pipe()
+        with open(log_path, "ab") as log_file:
+            self.proc = subprocess.Popen(
+                [
+                    xvfb,
+                    "-displayfd",
+                    str(write_fd),
+                    "-screen",
+                    "0",
+                    f"{side}x{side}x24",
+                    "-nolisten",
+                    "tcp",
+                    "+extension",
+                    "GLX",
+                ],
+                pass_fds=(write_fd,),
+                stdin=subprocess.DEVNULL,
+                stdout=log_file,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        os.close(write_fd)
+        number = b""
+        deadline = time.monotonic() + start_timeout_s
+        try:
+            while not number.endswith(b"\n"):
+                left = deadline - time.monotonic()
+                ready = select.select([read_fd], [], [], max(left, 0))[0] if left > 0 else []
+                chunk = os.read(read_fd, 16) if ready else b""
+                if not chunk:  # timed out, or Xvfb exited (pipe closed)
+                    self.close()
+                    raise DisplayError(
+                        f"Xvfb did not start a display within {start_timeout_s} s (exit status "
+                        f"{self.proc.returncode}); its log: {log_path}"
+                    )
+                number += chunk
+        finally:
+            os.close(read_fd)
+        self.name = f":{int(number)}"
+
+    def close(self) -> None:
+        proc = self.proc
+        if proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=10)
+
+
 class TorcsProcess:
-    """A temporary folder (local directory, race file, log) and at most one ``torcs-bin`` in it."""
+    """A temporary folder (local directory, race file, log) and at most one ``torcs-bin`` in it;
+    with ``pixels`` also the virtual display GUI TORCS runs on."""
+
+    #: Seconds between the Return presses that walk the menus to the race.
+    PRESS_INTERVAL_S = 0.2
 
     def __init__(
         self,
@@ -89,18 +217,28 @@ class TorcsProcess:
         track: str,
         races_per_process: int,
         cpus: frozenset[int] | None = None,
+        pixels: int = 0,
     ) -> None:
         self.install = install
         self.cpus = cpus
-        race = race_xml(track, track_category(install, track), races_per_process)  # checks track
+        self.pixels = pixels
+        gui = pixels > 0
+        race = race_xml(track, track_category(install, track), races_per_process, gui)
+        self.xdotool = _need_program("xdotool", "xdotool") if gui else None
         self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
         self.local_dir = self.workdir / "local"
         shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
-        self.race_file = self.workdir / "race.xml"
+        if gui:  # the GUI's Quick Race menu runs this file
+            self.race_file = self.local_dir / "config" / "raceman" / "quickrace.xml"
+            configure_gui(self.local_dir, pixels)
+        else:
+            self.race_file = self.workdir / "race.xml"
         self.race_file.write_text(race)
         self.log_path = self.workdir / "torcs.log"
+        self.display: VirtualDisplay | None = None
         self.proc: subprocess.Popen | None = None
         self.launches = 0
+        self.last_press = 0.0
 
     def launch(self, bridge_env: dict[str, str]) -> None:
         """Start a fresh ``torcs-bin`` (the previous one, if any, is stopped first)."""
@@ -120,9 +258,14 @@ class TorcsProcess:
             str(self.install.lib_dir),
             "-D",
             str(self.install.data_dir),
-            "-r",
-            str(self.race_file),
         ]
+        if self.pixels:
+            if self.display is None or self.display.proc.poll() is not None:
+                self.display = VirtualDisplay(self.pixels, self.workdir / "xvfb.log")
+            env["DISPLAY"] = self.display.name
+            self.last_press = time.monotonic()  # give the window time to appear
+        else:
+            cmd += ["-r", str(self.race_file)]
         with open(self.log_path, "ab") as log_file:
             self.proc = subprocess.Popen(
                 cmd,
@@ -137,6 +280,23 @@ class TorcsProcess:
             with contextlib.suppress(ProcessLookupError):  # it may already have failed
                 os.sched_setaffinity(self.proc.pid, self.cpus)
         self.launches += 1
+
+    def press_start(self) -> None:
+        """GUI mode, while waiting for the race: press Return every PRESS_INTERVAL_S (each press
+        takes the menus one screen further; the race screen ignores it)."""
+        now = time.monotonic()
+        if not self.pixels or now - self.last_press < self.PRESS_INTERVAL_S:
+            return
+        self.last_press = now
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            subprocess.run(
+                [self.xdotool, "key", "Return"],
+                env={**os.environ, "DISPLAY": self.display.name},
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                timeout=2,
+            )
 
     @property
     def pid(self) -> int | None:
@@ -170,4 +330,7 @@ class TorcsProcess:
 
     def close(self) -> None:
         self.stop()
+        if self.display is not None:
+            self.display.close()
+            self.display = None
         shutil.rmtree(self.workdir, ignore_errors=True)

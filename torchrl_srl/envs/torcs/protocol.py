@@ -5,9 +5,9 @@ One UDP datagram per message over 127.0.0.1, little-endian. Every message starts
 ``magic, version, kind, episode, step``. The bridge sends OBS(episode, step) and blocks until the
 reply for exactly (episode, step) arrives; the client discards every OBS that is not the one it
 waits for. An OBS carries flags, the counts of range finders and curvature lookaheads, the length
-of an optional image payload (always 0 for now, reserved for camera images), then float32 values:
-the core block (SI units, the shared env keys' conventions), the range finders, the curvature
-lookahead and the SCR block (SCR names, units and signs).
+of the camera image (0 without one), then float32 values: the core block (SI units, the shared env
+keys' conventions), the range finders, the curvature lookahead and the SCR block (SCR names, units
+and signs), then the image (side x side RGB bytes, top row first).
 """
 
 from __future__ import annotations
@@ -85,6 +85,7 @@ SCR_SLICES: dict[str, slice] = _scr_slices()
 FIXED_FLOATS = CORE_FLOATS + SCR_FLOATS
 MAX_TRACK = 64
 MAX_LOOKAHEAD = 16
+MAX_PIXELS = 128
 
 
 class ProtocolError(ValueError):
@@ -93,13 +94,17 @@ class ProtocolError(ValueError):
 
 @dataclass(frozen=True)
 class ObsLayout:
-    """Where each block sits in an OBS payload for ``n_track`` range finders and ``n_lookahead``
-    curvature distances; ``size`` is the exact datagram length without an image."""
+    """Where each block sits in an OBS payload for ``n_track`` range finders, ``n_lookahead``
+    curvature distances and a camera image of ``pixels`` x ``pixels`` RGB (0: none); ``size`` is
+    the datagram length without the image, ``image_bytes`` the image's."""
 
     n_track: int
     n_lookahead: int
+    pixels: int = 0
 
     def __post_init__(self) -> None:
+        if not 0 <= self.pixels <= MAX_PIXELS:
+            raise ValueError(f"pixels must be in [0, {MAX_PIXELS}], got {self.pixels}")
         if not 1 <= self.n_track <= MAX_TRACK:
             raise ValueError(f"n_track must be in [1, {MAX_TRACK}], got {self.n_track}")
         if not 0 <= self.n_lookahead <= MAX_LOOKAHEAD:
@@ -112,6 +117,10 @@ class ObsLayout:
     @property
     def size(self) -> int:
         return OBS_PAYLOAD_OFFSET + 4 * self.n_floats
+
+    @property
+    def image_bytes(self) -> int:
+        return 3 * self.pixels * self.pixels
 
     @property
     def track(self) -> slice:
@@ -135,15 +144,16 @@ class ObsLayout:
 
 
 class Observation(NamedTuple):
-    """A parsed OBS: ``values`` is a float32 tensor of ``layout.n_floats`` values that owns its
-    memory (the receive buffer it was read into is never reused). A NamedTuple: one is made per
+    """A parsed OBS: ``values`` is a float32 tensor of ``layout.n_floats`` values and ``image`` a
+    uint8 tensor of ``layout.image_bytes`` (empty without a camera), both views of the receive
+    buffer, which is never reused. A NamedTuple: one is made per
     step, and a frozen dataclass costs several times more to build."""
 
     episode: int
     step: int
     flags: int
     values: torch.Tensor
-    image: bytes
+    image: torch.Tensor
 
 
 class Bye(NamedTuple):
@@ -184,6 +194,11 @@ def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation |
             f"OBS with {n_track} range finders and {n_lookahead} lookaheads, expected "
             f"{layout.n_track} and {layout.n_lookahead}"
         )
+    if image_bytes != layout.image_bytes:
+        raise ProtocolError(
+            f"OBS with a {image_bytes}-byte image, expected {layout.image_bytes} "
+            f"({layout.pixels}x{layout.pixels} RGB)"
+        )
     if length != layout.size + image_bytes:
         raise ProtocolError(
             f"OBS of {length} bytes, expected {layout.size} + {image_bytes} image bytes"
@@ -191,8 +206,7 @@ def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation |
     values = buffer[OBS_PAYLOAD_OFFSET : layout.size].view(torch.float32)
     if not math.isfinite(values.sum().item()):
         raise ProtocolError("OBS holds a non-finite value")
-    image = bytes(data[layout.size : length]) if image_bytes else b""
-    return Observation(episode, step, flags, values, image)
+    return Observation(episode, step, flags, values, buffer[layout.size : length])
 
 
 def encode_act(episode: int, step: int, steer: float, accel: float, brake: float) -> bytes:

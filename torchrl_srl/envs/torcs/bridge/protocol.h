@@ -14,7 +14,7 @@
  *
  * OBS  (bridge -> Python): header, flags (u32), n_track (u16), n_lookahead (u16), image_bytes (u32),
  *      n_track + n_lookahead + SRL_OBS_FIXED_FLOATS float32 values, then image_bytes bytes of an
- *      optional camera image (0 for now; reserved so that pixels can be added without a new format).
+ *      optional camera image: side x side RGB bytes, top row first (0 bytes without a camera).
  * BYE  (bridge -> Python): header only; the race ended without being asked to (TORCS ended it).
  * ACT  (Python -> bridge): header, steer, accel, brake (float32): applied for frame_skip robot
  *      periods, then the bridge sends OBS(episode, step + 1).
@@ -78,5 +78,6 @@
 
 #define SRL_MAX_TRACK 64
 #define SRL_MAX_LOOKAHEAD 16
+#define SRL_MAX_PIXELS 128 /* largest camera image side; the image is side x side x RGB */
 
 #endif

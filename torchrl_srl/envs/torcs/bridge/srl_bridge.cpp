@@ -16,11 +16,20 @@
  *   SRL_BRIDGE_TRACK_ANGLES comma-separated range finder angles, degrees, + to the left
  *   SRL_BRIDGE_LOOKAHEAD   comma-separated distances (m) at which curvature ahead is reported
  *   SRL_BRIDGE_RANGE_M     range finder range
+ *   SRL_BRIDGE_PIXELS      side of the square camera image (0: none, console mode)
+ *
+ * With pixels (GUI TORCS, see camera_take_over), the bridge takes over the race engine's pacing:
+ * it switches the engine to its movie-capture display mode with a frame interval the race never
+ * reaches, so the engine runs simulation steps back to back and never renders by itself; the
+ * bridge renders the driver's view itself, in drive(), just before each observation is sent, and
+ * reads it from the back buffer. The image is therefore of exactly the state the sensors describe.
  *
  * TORCS unloads and reloads this module for every race of an event, so nothing here outlives a
  * race except the process environment (which is how the next episode id is handed on).
  */
+#include <GL/gl.h>
 #include <arpa/inet.h>
+#include <dlfcn.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -56,6 +65,18 @@ struct Config {
   int n_lookahead;
   float lookahead_m[SRL_MAX_LOOKAHEAD];
   float range_m;
+  int pixels;
+};
+
+/* GL and TORCS entry points the camera needs, looked up in the running torcs-bin (console mode
+ * needs none of them, so the module links against no GL library). */
+struct Camera {
+  tRmInfo *engine = nullptr;
+  void (*read_buffer)(GLenum) = nullptr;
+  void (*pixel_store)(GLenum, GLint) = nullptr;
+  void (*read_pixels)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *) = nullptr;
+  void (*screen_size)(int *, int *, int *, int *) = nullptr;
+  bool taken_over = false;
 };
 
 struct Bridge {
@@ -71,6 +92,7 @@ struct Bridge {
   float last_dist_from_start = 0.f;
   double dist_raced = 0.0;
   bool lap_reported = false;
+  Camera camera;
 };
 
 Bridge *bridge = nullptr;
@@ -125,6 +147,65 @@ void read_config(Config *cfg) {
       parse_list(need_env("SRL_BRIDGE_LOOKAHEAD"), cfg->lookahead_m, SRL_MAX_LOOKAHEAD, 1.f);
   cfg->range_m = strtof(need_env("SRL_BRIDGE_RANGE_M"), nullptr);
   if (!(cfg->range_m > 0.f)) fail("SRL_BRIDGE_RANGE_M must be > 0");
+  cfg->pixels = atoi(need_env("SRL_BRIDGE_PIXELS"));
+  if (cfg->pixels < 0 || cfg->pixels > SRL_MAX_PIXELS) fail("SRL_BRIDGE_PIXELS out of range");
+}
+
+void *need_symbol(const char *name) {
+  void *p = dlsym(RTLD_DEFAULT, name);
+  if (!p) {
+    fprintf(stderr, "srl_bridge: symbol %s not found in torcs-bin\n", name);
+    fail("pixels need GUI TORCS (torcs-bin without -r) with OpenGL");
+  }
+  return p;
+}
+
+void camera_init(Camera *cam) {
+  cam->engine = *(tRmInfo **)need_symbol("ReInfo");
+  cam->read_buffer = (void (*)(GLenum))need_symbol("glReadBuffer");
+  cam->pixel_store = (void (*)(GLenum, GLint))need_symbol("glPixelStorei");
+  cam->read_pixels = (void (*)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *))need_symbol(
+      "glReadPixels");
+  cam->screen_size = (void (*)(int *, int *, int *, int *))need_symbol("_Z12GfScrGetSizePiS_S_S_");
+  if (!cam->engine) fail("TORCS's race engine is not running");
+}
+
+/* Let the engine run simulation steps back to back: its movie-capture mode steps the simulation
+ * until one frame interval of simulated time has passed, then renders; with an interval the race
+ * never reaches it never renders (nor captures) by itself, and is never tied to the wall clock. */
+void camera_take_over(Camera *cam) {
+  tRmInfo *e = cam->engine;
+  e->movieCapture.deltaSimu = RCM_MAX_DT_SIMU;
+  e->movieCapture.deltaFrame = 1e12;
+  e->movieCapture.lastFrame = e->_reCurTime;
+  e->movieCapture.outputBase = strdup("/nonexistent");  // only used if a frame is ever captured
+  e->_displayMode = RM_DISP_MODE_CAPTURE;
+  cam->taken_over = true;
+}
+
+/* Hand pacing back to the engine so that it leaves its stepping loop and ends the race. */
+void camera_release(Camera *cam) {
+  if (cam->taken_over) cam->engine->movieCapture.deltaFrame = 0.0;
+}
+
+/* Render the current state with TORCS's own graphics module into the back buffer and copy it,
+ * top row first, into out (side x side RGB). */
+void camera_grab(Camera *cam, int side, uint8_t *out) {
+  tRmInfo *e = cam->engine;
+  e->_reGraphicItf.refresh(e->s);
+  int sw, sh, vw, vh;
+  cam->screen_size(&sw, &sh, &vw, &vh);
+  if (vw != side || vh != side) {
+    fprintf(stderr, "srl_bridge: TORCS view is %dx%d, expected %dx%d\n", vw, vh, side, side);
+    fail("the TORCS window size does not match SRL_BRIDGE_PIXELS");
+  }
+  static uint8_t rows[SRL_MAX_PIXELS * SRL_MAX_PIXELS * 3];
+  cam->pixel_store(GL_PACK_ALIGNMENT, 1);
+  cam->read_buffer(GL_BACK);
+  cam->read_pixels((sw - vw) / 2, (sh - vh) / 2, vw, vh, GL_RGB, GL_UNSIGNED_BYTE, rows);
+  const int stride = 3 * side;
+  for (int y = 0; y < side; ++y)  // GL's origin is the bottom left corner
+    memcpy(out + y * stride, rows + (side - 1 - y) * stride, stride);
 }
 
 float wrap_angle(float a) {
@@ -191,8 +272,9 @@ void write_header(uint8_t *buf, uint32_t magic, uint16_t kind, uint32_t episode,
 
 void send_obs(Bridge *b, tCarElt *car, tSituation *s, uint32_t flags) {
   const Config &c = b->cfg;
-  uint8_t buf[SRL_HEADER_BYTES + SRL_OBS_META_BYTES +
-              4 * (SRL_OBS_FIXED_FLOATS + SRL_MAX_TRACK + SRL_MAX_LOOKAHEAD)];
+  static uint8_t buf[SRL_HEADER_BYTES + SRL_OBS_META_BYTES +
+                     4 * (SRL_OBS_FIXED_FLOATS + SRL_MAX_TRACK + SRL_MAX_LOOKAHEAD) +
+                     3 * SRL_MAX_PIXELS * SRL_MAX_PIXELS];
   float f[SRL_OBS_FIXED_FLOATS + SRL_MAX_TRACK + SRL_MAX_LOOKAHEAD];
 
   tTrkLocPos &pos = car->_trkPos;
@@ -241,13 +323,15 @@ void send_obs(Bridge *b, tCarElt *car, tSituation *s, uint32_t flags) {
   int n_floats = SRL_OBS_FIXED_FLOATS + c.n_track + c.n_lookahead;
   write_header(buf, SRL_MAGIC_OBS, SRL_KIND_OBS, c.episode, b->step);
   uint16_t n_track = (uint16_t)c.n_track, n_lookahead = (uint16_t)c.n_lookahead;
-  uint32_t image_bytes = 0;
+  uint32_t image_bytes = (uint32_t)(3 * c.pixels * c.pixels);
   memcpy(buf + 16, &flags, 4);
   memcpy(buf + 20, &n_track, 2);
   memcpy(buf + 22, &n_lookahead, 2);
   memcpy(buf + 24, &image_bytes, 4);
   memcpy(buf + 28, f, 4 * n_floats);
-  if (send(b->sock, buf, 28 + 4 * n_floats, 0) < 0) fail("send to the client failed");
+  if (c.pixels) camera_grab(&b->camera, c.pixels, buf + 28 + 4 * n_floats);
+  if (send(b->sock, buf, 28 + 4 * n_floats + image_bytes, 0) < 0)
+    fail("send to the client failed");
 }
 
 /* The next datagram from the client; exits TORCS when none comes within the watchdog time. */
@@ -297,6 +381,7 @@ void await_reply(Bridge *b, tSituation *s) {
       setenv("SRL_BRIDGE_EPISODE", text, 1);  // survives the module reload before the next race
       b->ending = true;
       s->_raceState = RM_RACE_ENDED;
+      camera_release(&b->camera);
       return;
     }
   }
@@ -351,10 +436,13 @@ void rb_new_race(int, tCarElt *, tSituation *) {
   if (bind(b->sock, (sockaddr *)&local, sizeof(local)) < 0) fail("cannot bind 127.0.0.1");
   if (connect(b->sock, (sockaddr *)&b->cfg.peer, sizeof(b->cfg.peer)) < 0)
     fail("cannot connect to SRL_BRIDGE_ADDR");
+  if (b->cfg.pixels) camera_init(&b->camera);
 }
 
 void rb_drive(int, tCarElt *car, tSituation *s) {
   Bridge *b = bridge;
+  if (b->cfg.pixels && !b->camera.taken_over) camera_take_over(&b->camera);
+  if (s->_raceState & RM_RACE_ENDED) camera_release(&b->camera);
   if (b->ending) {
     // The engine only ends the race at the end of its current batch of simulated time, and
     // overwrites the state during prestart, so keep asking until it happens.
