@@ -2,5 +2,6 @@
 
 from torchrl_srl.envs.torcs.env import TorcsEnv, TorcsFaultError
 from torchrl_srl.envs.torcs.paths import TorcsNotInstalledError
+from torchrl_srl.envs.torcs.process import DisplayError
 
-__all__ = ["TorcsEnv", "TorcsFaultError", "TorcsNotInstalledError"]
+__all__ = ["DisplayError", "TorcsEnv", "TorcsFaultError", "TorcsNotInstalledError"]

@@ -85,8 +85,11 @@ class TorcsEnv(EnvBase):
             (software OpenGL: much slower than console mode, see ``bench/torcs_pixels.py``).
         frame_skip: robot periods (ROBOT_PERIOD_S each) one action is held for.
         rules: termination rules (shared with the stand-in).
-        receive_timeout_s: longest wait for TORCS's reply to one step (or for a race to start)
-            before the episode is truncated and TORCS relaunched.
+        receive_timeout_s: longest wait for TORCS's reply to one step before the episode is
+            truncated and TORCS relaunched.
+        start_timeout_s: longest wait for a race to start, i.e. the first observation after a
+            launch (default: ``receive_timeout_s``; 30 s with ``pixels``, where GUI TORCS walks
+            its menus and loads the track's textures first).
         races_per_process: races (episodes) per TORCS process before it is relaunched (default 50;
             with ``pixels`` always 1: GUI TORCS cannot go on to the next race of its event after
             the bridge ended one, so every reset relaunches it).
@@ -121,6 +124,7 @@ class TorcsEnv(EnvBase):
         frame_skip: int = DEFAULT_FRAME_SKIP,
         rules: TerminationRules | None = None,
         receive_timeout_s: float = 10.0,
+        start_timeout_s: float | None = None,
         races_per_process: int | None = None,
         track_sensor_angles_deg: Sequence[float] = TRACK_SENSOR_ANGLES_DEG,
         named_scr: bool = False,
@@ -133,6 +137,10 @@ class TorcsEnv(EnvBase):
             raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
         if not (isinstance(receive_timeout_s, (int, float)) and receive_timeout_s > 0):
             raise ValueError(f"receive_timeout_s must be > 0 s, got {receive_timeout_s!r}")
+        if start_timeout_s is None:
+            start_timeout_s = 30.0 if pixels is True else receive_timeout_s
+        if not (isinstance(start_timeout_s, (int, float)) and start_timeout_s > 0):
+            raise ValueError(f"start_timeout_s must be > 0 s, got {start_timeout_s!r}")
         if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
             raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
         if races_per_process is None:
@@ -205,6 +213,7 @@ class TorcsEnv(EnvBase):
             bridge_env=bridge_env,
             races_per_process=races_per_process,
             receive_timeout_s=self.receive_timeout_s,
+            start_timeout_s=float(start_timeout_s),
             torcs_cpus=cpus,
         )
         # The payload split in one call: car, track_pos, angle, speed, distance, elapsed, track,
@@ -230,8 +239,14 @@ class TorcsEnv(EnvBase):
                     obs.values.split_with_sizes(self._sizes), no, no.clone(), obs.image
                 )
             link.fault(f"no first observation at reset (attempt {attempt}): {obs}")
+        hint = (
+            " (pixels=True needs OpenGL on the virtual display: Mesa's libgl1-mesa-dri, from "
+            "`python -m torchrl_srl.envs.torcs.install`)"
+            if self.pixels
+            else ""
+        )
         raise TorcsFaultError(
-            f"TORCS did not start an episode in 3 launches; log:\n{link.torcs.log_tail()}"
+            f"TORCS did not start an episode in 3 launches{hint}; log:\n{link.torcs.log_tail()}"
         )
 
     def _step(self, tensordict: TensorDict) -> TensorDict:

@@ -38,11 +38,13 @@ class BridgeLink:
         bridge_env: dict[str, str],
         races_per_process: int,
         receive_timeout_s: float,
+        start_timeout_s: float,
         torcs_cpus: frozenset[int] | None = None,
     ) -> None:
         self.layout = layout
         self.races_per_process = races_per_process
         self.receive_timeout_s = receive_timeout_s
+        self.start_timeout_s = start_timeout_s
         # TorcsProcess checks the track before anything is created.
         self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus, layout.pixels)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -96,7 +98,8 @@ class BridgeLink:
     def receive(self, step: int) -> protocol.Observation | str:
         """Wait for OBS(self.episode, step); return it, or a string saying why it did not come."""
         episode = self.episode
-        deadline = time.monotonic() + self.receive_timeout_s
+        timeout_s = self.start_timeout_s if step == 0 else self.receive_timeout_s
+        deadline = time.monotonic() + timeout_s
         layout = self.layout
         sock = self.sock
         # One spare byte: an oversized datagram reaches the parser whole.
@@ -112,7 +115,7 @@ class BridgeLink:
                 if not self.torcs.alive():
                     return f"torcs-bin exited with status {self.torcs.exit_status()}"
                 if time.monotonic() > deadline:
-                    return f"no reply for step {step} within {self.receive_timeout_s} s"
+                    return f"no reply for step {step} within {timeout_s} s"
                 continue
             except ConnectionRefusedError:
                 continue

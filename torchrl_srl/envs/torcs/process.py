@@ -224,6 +224,8 @@ class TorcsProcess:
         self.pixels = pixels
         gui = pixels > 0
         race = race_xml(track, track_category(install, track), races_per_process, gui)
+        if gui:  # fail here, not at the first reset
+            _need_program("Xvfb", "xvfb")
         self.xdotool = _need_program("xdotool", "xdotool") if gui else None
         self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
         self.local_dir = self.workdir / "local"

@@ -1,0 +1,175 @@
+"""TorcsEnv(pixels=True): driver's-eye frames from GUI TORCS on its own Xvfb display.
+
+Every reset starts GUI TORCS afresh (about 2-3 s), so these checks are few and marked slow.
+"""
+
+import logging
+import os
+import signal
+import time
+
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from torchrl_srl.envs.constants import IMAGE_CHANNELS, IMAGE_SIZE, PIXELS_KEY
+from torchrl_srl.envs.torcs import DisplayError, TorcsEnv, TorcsFaultError
+
+pytestmark = [pytest.mark.torcs, pytest.mark.slow]
+
+TRACK = "g-track-1"
+STRAIGHT, HARD_TURN = 4, 0  # ACTION_TABLE: (0.0, 0.6) and (-0.5, 0.2), the sharpest turn
+
+
+@pytest.fixture
+def make_env():
+    envs = []
+
+    def make(**kwargs):
+        env = TorcsEnv(kwargs.pop("track", TRACK), pixels=True, **kwargs)
+        envs.append(env)
+        return env
+
+    yield make
+    for env in envs:
+        if not env.is_closed:
+            env.close()
+
+
+def drive(env, actions):
+    """Reset, then step through ``actions``; the observations (reset first), stacked."""
+    td = env.reset()
+    frames, angles = [td[PIXELS_KEY].clone()], [td["state", "angle"].clone()]
+    for action in actions:
+        td = env.step(td.set("action", torch.tensor(action)))["next"]
+        assert not td["done"].item()
+        frames.append(td[PIXELS_KEY].clone())
+        angles.append(td["state", "angle"].clone())
+    return torch.stack(frames), torch.cat(angles)
+
+
+def gray(frame: torch.Tensor) -> torch.Tensor:
+    """Road-coloured pixels: unsaturated grey, neither sky-bright nor shadow-black."""
+    f = frame.int()
+    saturation = f.max(0).values - f.min(0).values
+    value = f.float().mean(0)
+    return (saturation < 25) & (value > 40) & (value < 160)
+
+
+def test_pixel_specs_pass_check_env_specs(make_env):
+    env = make_env()
+    check_env_specs(env, seed=0)
+    td = env.reset()
+    assert td[PIXELS_KEY].shape == (IMAGE_CHANNELS, IMAGE_SIZE, IMAGE_SIZE)
+    assert td[PIXELS_KEY].dtype == torch.uint8
+    assert env.observation_spec[PIXELS_KEY].is_in(td[PIXELS_KEY])
+
+
+def test_frames_are_not_constant_and_change_as_the_car_moves(make_env):
+    env = make_env()
+    frames, _ = drive(env, [STRAIGHT] * 40)
+    for frame in frames:
+        assert frame.float().std() > 20  # a picture, not a blank buffer
+        assert len(torch.unique(frame.reshape(3, -1), dim=1).T) > 100
+    # The car accelerates along the straight: the view changes from step to step.
+    change = (frames[1:].float() - frames[:-1].float()).abs().mean(dim=(1, 2, 3))
+    assert (change[10:] > 0.5).all(), change
+    assert (frames[40].float() - frames[0].float()).abs().mean() > 5
+
+
+def test_road_sits_in_the_lower_half(make_env):
+    env = make_env()
+    frame = env.reset()[PIXELS_KEY]  # on the grid, on a straight, looking along the road
+    road = gray(frame)
+    centre = slice(IMAGE_SIZE // 4, 3 * IMAGE_SIZE // 4)
+    # Below the middle (above the bonnet), centre columns: road surface.
+    assert road[IMAGE_SIZE // 2 : IMAGE_SIZE * 3 // 4, centre].float().mean() > 0.8
+    # The upper three eighths (sky, start banner): no road.
+    assert road[: IMAGE_SIZE * 3 // 8].float().mean() < 0.05
+
+
+def test_pixels_and_sensors_come_from_the_same_step(make_env):
+    """Two episodes, identical for 12 steps; then one turns sharply. With frames from the same
+    step as the sensors, the first 13 observations (frames and angles) agree and the 14th already
+    differs in both; a frame one step late would still agree at the 14th."""
+    env = make_env()
+    k = 12
+    frames_a, angles_a = drive(env, [STRAIGHT] * (k + 3))
+    frames_b, angles_b = drive(env, [STRAIGHT] * k + [HARD_TURN] * 3)
+    differ = (frames_a.float() - frames_b.float()).abs().mean(dim=(1, 2, 3))
+    assert torch.equal(angles_a[: k + 1], angles_b[: k + 1])
+    assert differ[: k + 1].max() < 0.05, differ  # deterministic physics and rendering
+    assert abs(angles_b[k + 1] - angles_a[k + 1]).item() > 1e-3  # the turn shows in the sensors
+    assert differ[k + 1] > 1.0, differ  # ... and in the frame of the same step
+    assert (differ[k + 2 :] > differ[k + 1]).all()
+
+
+def test_sigkill_mid_episode_truncates_and_a_fresh_gui_torcs_drives_on(make_env, caplog):
+    env = make_env()
+    td = env.reset()
+    for _ in range(5):
+        td = env.step(td.set("action", torch.tensor(STRAIGHT)))["next"]
+    killed = env.torcs_pid
+    display = env._link.torcs.display
+    os.kill(killed, signal.SIGKILL)
+    with caplog.at_level(logging.WARNING):
+        out = env.step(td.set("action", torch.tensor(STRAIGHT)))["next"]
+    assert out["truncated"].item() and not out["terminated"].item()
+    assert torch.equal(out[PIXELS_KEY], td[PIXELS_KEY])  # the last frame, not garbage
+    assert "exit status -9" in caplog.text
+    frames, _ = drive(env, [STRAIGHT] * 20)
+    assert env.torcs_pid not in (None, killed)
+    assert env._link.torcs.display is display  # the same Xvfb serves the new TORCS
+    assert (frames[20].float() - frames[0].float()).abs().mean() > 2
+
+
+def test_sigstop_hang_times_out_truncates_and_recovers(make_env, caplog):
+    env = make_env(receive_timeout_s=1.0)
+    td = env.reset()
+    for _ in range(5):
+        td = env.step(td.set("action", torch.tensor(STRAIGHT)))["next"]
+    hung = env.torcs_pid
+    os.kill(hung, signal.SIGSTOP)
+    start = time.monotonic()
+    with caplog.at_level(logging.WARNING):
+        out = env.step(td.set("action", torch.tensor(STRAIGHT)))["next"]
+    assert 1.0 <= time.monotonic() - start < 4
+    assert out["truncated"].item() and not out["terminated"].item()
+    assert "no reply for step 6 within 1.0 s" in caplog.text
+    with pytest.raises(ProcessLookupError):  # killed and reaped
+        os.kill(hung, 0)
+    frames, _ = drive(env, [STRAIGHT] * 10)
+    assert env.torcs_pid != hung and frames.float().std() > 20
+
+
+def test_close_leaves_no_xvfb_or_torcs_behind(make_env):
+    env = make_env()
+    env.reset()
+    torcs_pid, xvfb_pid = env.torcs_pid, env._link.torcs.display.proc.pid
+    workdir = env._link.torcs.workdir
+    env.close()
+    for pid in (torcs_pid, xvfb_pid):
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert not workdir.exists()
+
+
+def test_missing_xvfb_or_xdotool_is_one_clear_error(monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(DisplayError, match=r"needs Xvfb \(Debian package xvfb\)"):
+        TorcsEnv(TRACK, pixels=True)
+    (tmp_path / "Xvfb").symlink_to("/usr/bin/Xvfb")
+    with pytest.raises(DisplayError, match=r"needs xdotool \(Debian package xdotool\)"):
+        TorcsEnv(TRACK, pixels=True)
+
+
+def test_no_opengl_is_one_clear_error(make_env, monkeypatch):
+    monkeypatch.setenv("LIBGL_DRIVERS_PATH", str(os.devnull))  # Mesa finds no GL driver
+    env = make_env(receive_timeout_s=10.0)
+    with pytest.raises(TorcsFaultError, match=r"(?s)needs OpenGL.*GLX"):
+        env.reset()
+
+
+def test_pixels_need_one_race_per_process():
+    with pytest.raises(ValueError, match="races_per_process must be 1 with pixels=True"):
+        TorcsEnv(TRACK, pixels=True, races_per_process=2)
