@@ -6,6 +6,8 @@ Every reset starts GUI TORCS afresh (about 2-3 s), so these checks are few and m
 import logging
 import os
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -152,6 +154,44 @@ def test_close_leaves_no_xvfb_or_torcs_behind(make_env):
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
     assert not workdir.exists()
+
+
+def test_a_killed_python_leaves_no_xvfb_or_torcs_behind(tmp_path):
+    """The env's owner dies without closing it (SIGKILL): its Xvfb and TORCS die with it."""
+    script = (
+        "import os, sys, time\n"
+        "from torchrl_srl.envs.torcs import TorcsEnv\n"
+        f"env = TorcsEnv({TRACK!r}, pixels=True)\n"
+        "env.reset()\n"
+        "print(env.torcs_pid, env._link.torcs.display.proc.pid, flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    owner = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=os.getcwd()
+    )
+    try:
+        pids = [int(p) for p in owner.stdout.readline().split()]
+        assert len(pids) == 2, "the owner did not start TORCS"
+        for pid in pids:
+            os.kill(pid, 0)  # both running
+    finally:
+        owner.kill()
+        owner.wait()
+    deadline = time.monotonic() + 10
+    alive = pids
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [pid for pid in pids if _running(pid)]
+    assert not alive, f"left behind: {alive}"
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (the killed owner's orphans are reaped by init, eventually)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def test_missing_xvfb_or_xdotool_is_one_clear_error(monkeypatch, tmp_path):

@@ -16,6 +16,7 @@ while that process is still our un-reaped child (so its pid cannot have been reu
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import os
 import re
@@ -150,8 +151,19 @@ def _need_program(name: str, package: str) -> str:
     return path
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGKILL when the process that started it dies, so that a crashed
+    or killed Python leaves no Xvfb or TORCS behind (the bridge's watchdog would stop an abandoned
+    TORCS only after minutes, and never one still in its GUI menus)."""
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
 class VirtualDisplay:
-    """One ``Xvfb`` in its own process group, on a display number it picked itself."""
+    """One ``Xvfb`` in its own process group, on a display number it picked itself; it dies with
+    the process that started it."""
 
     def __init__(self, side: int, log_path: Path, start_timeout_s: float = 10.0) -> None:
         xvfb = _need_program("Xvfb", "xvfb")
@@ -171,6 +183,7 @@ class VirtualDisplay:
                     "GLX",
                 ],
                 pass_fds=(write_fd,),
+                preexec_fn=_die_with_parent,
                 stdin=subprocess.DEVNULL,
                 stdout=log_file,
                 stderr=subprocess.STDOUT,
@@ -273,6 +286,7 @@ class TorcsProcess:
                 cmd,
                 cwd=self.install.data_dir,
                 env=env,
+                preexec_fn=_die_with_parent,
                 stdin=subprocess.DEVNULL,
                 stdout=log_file,
                 stderr=subprocess.STDOUT,
