@@ -210,6 +210,8 @@ def test_no_opengl_is_one_clear_error(make_env, monkeypatch):
         env.reset()
 
 
-def test_pixels_need_one_race_per_process():
+def test_pixels_need_one_race_per_process_and_a_bool():
     with pytest.raises(ValueError, match="races_per_process must be 1 with pixels=True"):
         TorcsEnv(TRACK, pixels=True, races_per_process=2)
+    with pytest.raises(ValueError, match="pixels must be a bool, got 1"):
+        TorcsEnv(TRACK, pixels=1)

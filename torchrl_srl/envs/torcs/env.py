@@ -133,31 +133,31 @@ class TorcsEnv(EnvBase):
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
     ) -> None:
+        if not isinstance(pixels, bool):
+            raise ValueError(f"pixels must be a bool, got {pixels!r}")
         if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
         if not (isinstance(receive_timeout_s, (int, float)) and receive_timeout_s > 0):
             raise ValueError(f"receive_timeout_s must be > 0 s, got {receive_timeout_s!r}")
         if start_timeout_s is None:
-            start_timeout_s = 30.0 if pixels is True else receive_timeout_s
+            start_timeout_s = 30.0 if pixels else receive_timeout_s
         if not (isinstance(start_timeout_s, (int, float)) and start_timeout_s > 0):
             raise ValueError(f"start_timeout_s must be > 0 s, got {start_timeout_s!r}")
         if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
             raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
         if races_per_process is None:
-            races_per_process = 1 if pixels is True else 50
+            races_per_process = 1 if pixels else 50
         if (
             isinstance(races_per_process, bool)
             or not isinstance(races_per_process, int)
             or races_per_process < 1
         ):
             raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
-        if pixels is True and races_per_process != 1:
+        if pixels and races_per_process != 1:
             raise ValueError(
                 f"races_per_process must be 1 with pixels=True (GUI TORCS is relaunched at every "
                 f"reset), got {races_per_process!r}"
             )
-        if not isinstance(pixels, bool):
-            raise ValueError(f"pixels must be a bool, got {pixels!r}")
         if rules is not None and not isinstance(rules, TerminationRules):
             raise ValueError(f"rules must be a TerminationRules, got {type(rules).__name__}")
         angles = tuple(float(a) for a in track_sensor_angles_deg)

@@ -168,6 +168,8 @@ void camera_init(Camera *cam) {
       "glReadPixels");
   cam->screen_size = (void (*)(int *, int *, int *, int *))need_symbol("_Z12GfScrGetSizePiS_S_S_");
   if (!cam->engine) fail("TORCS's race engine is not running");
+  if (!cam->engine->_reGraphicItf.refresh)
+    fail("pixels need GUI TORCS: this TORCS has no graphics module loaded (console mode?)");
 }
 
 /* Let the engine run simulation steps back to back: its movie-capture mode steps the simulation
