@@ -6,8 +6,8 @@ Measured in one run:
 - ``pixels``: TorcsEnv(pixels=True) (GUI TORCS on its own Xvfb, the bridge renders and reads a
   64x64 frame per step) stepped by the scripted lane-keeping policy, resets taken out;
 - ``console``: the same loop with console TorcsEnv (no rendering), the baseline;
-- where the time goes with pixels: CPU seconds of torcs-bin (simulation + software-GL rendering)
-  and of this Python process per step, from /proc;
+- where the time goes: CPU seconds per step of torcs-bin (with pixels simulation + software-GL
+  rendering, in console mode the simulation alone) and of this Python process, from /proc;
 - ``reset``: reset() to its first observation with pixels (each reset launches GUI TORCS, walks
   its menus and loads the track), the median of ``--resets``.
 Last line: ``pixels=N console=M ratio=R reset_s=S``.
@@ -83,7 +83,7 @@ def main() -> None:
         env.close()
     console_env = TorcsEnv(args.track)
     try:
-        console, _, _ = run_steps(console_env, args.steps)
+        console, console_torcs_cpu, _ = run_steps(console_env, args.steps)
     finally:
         console_env.close()
 
@@ -93,7 +93,10 @@ def main() -> None:
         f"pixels: {pixels:.0f} steps/s; per step torcs-bin CPU {torcs_cpu * 1e3:.2f} ms "
         f"(simulation + rendering), python CPU {own_cpu * 1e3:.2f} ms"
     )
-    print(f"console (no rendering): {console:.0f} steps/s")
+    print(
+        f"console (no rendering): {console:.0f} steps/s; per step torcs-bin CPU "
+        f"{console_torcs_cpu * 1e3:.2f} ms (simulation alone)"
+    )
     print(
         f"reset to first observation with pixels: median {reset_s:.2f} s "
         f"(min {min(resets):.2f}, max {max(resets):.2f}, {len(resets)} resets)"
