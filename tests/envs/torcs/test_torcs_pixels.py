@@ -5,6 +5,7 @@ Every reset starts GUI TORCS afresh (about 2-3 s), so these checks are few and m
 
 import logging
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -156,27 +157,32 @@ def test_close_leaves_no_xvfb_or_torcs_behind(make_env):
     assert not workdir.exists()
 
 
-def test_a_killed_python_leaves_no_xvfb_or_torcs_behind(tmp_path):
+def test_a_killed_python_leaves_no_xvfb_or_torcs_behind():
     """The env's owner dies without closing it (SIGKILL): its Xvfb and TORCS die with it."""
     script = (
         "import os, sys, time\n"
         "from torchrl_srl.envs.torcs import TorcsEnv\n"
         f"env = TorcsEnv({TRACK!r}, pixels=True)\n"
         "env.reset()\n"
-        "print(env.torcs_pid, env._link.torcs.display.proc.pid, flush=True)\n"
+        "torcs = env._link.torcs\n"
+        "print(torcs.pid, torcs.display.proc.pid, torcs.workdir, flush=True)\n"
         "time.sleep(60)\n"
     )
     owner = subprocess.Popen(
         [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=os.getcwd()
     )
+    workdir = None
     try:
-        pids = [int(p) for p in owner.stdout.readline().split()]
-        assert len(pids) == 2, "the owner did not start TORCS"
+        fields = owner.stdout.readline().split()
+        assert len(fields) == 3, "the owner did not start TORCS"
+        pids, workdir = [int(p) for p in fields[:2]], fields[2]
         for pid in pids:
             os.kill(pid, 0)  # both running
     finally:
         owner.kill()
         owner.wait()
+        if workdir is not None:  # the owner had no chance to remove it
+            shutil.rmtree(workdir, ignore_errors=True)
     deadline = time.monotonic() + 10
     alive = pids
     while alive and time.monotonic() < deadline:

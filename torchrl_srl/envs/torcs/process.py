@@ -99,8 +99,6 @@ def race_xml(track: str, category: str, races: int, gui: bool = False) -> str:
 """
 
 
-#: The 3D view of screen 0: the driver's-eye camera (list 0, camera 0), no mirror, no HUD
-#: (driver board, counter, leader board, debug info incl. the FPS counter, G graph, arcade board).
 _DISPLAY_SETTINGS = """
       <attnum name="camera head list" val="0"/>
       <attnum name="camera" val="2"/>
@@ -112,9 +110,10 @@ _DISPLAY_SETTINGS = """
       <attnum name="G graph" val="0"/>
       <attnum name="arcade" val="0"/>
       <attnum name="map mode" val="0"/>"""
-#: Screen 0's 3D view and the bridge car's own settings (which TORCS reads last): the
-#: driver's-eye camera (list 0, camera 0), no mirror, no HUD (driver board, counter, leader
-#: board, debug info with the FPS counter, G graph, arcade board).
+#: Screen 0's 3D view and the bridge car's own settings (which TORCS reads last): the camera
+#: inside the car at the driver's position (list 0, camera 2; camera 0 of that list is a chase
+#: view), no mirror, no HUD (driver board, counter, leader board, debug info with the FPS
+#: counter, G graph, arcade board, track map).
 GRAPH_DISPLAY_MODE = f"""  <section name="Display Mode">
     <section name="0">{_DISPLAY_SETTINGS}
     </section>
