@@ -9,14 +9,16 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
 from torchrl_srl.envs.constants import IMAGE_CHANNELS, IMAGE_SIZE, PIXELS_KEY
-from torchrl_srl.envs.torcs import DisplayError, TorcsEnv, TorcsFaultError
+from torchrl_srl.envs.torcs import DisplayError, TorcsEnv, TorcsFaultError, process
 
 pytestmark = [pytest.mark.torcs, pytest.mark.slow]
 
@@ -198,6 +200,17 @@ def _running(pid: int) -> bool:
             return f.read().rsplit(")", 1)[1].split()[0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_a_failed_setup_leaves_no_temporary_folder(monkeypatch):
+    def broken(local_dir, pixels):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(process, "configure_gui", broken)
+    before = set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*"))
+    with pytest.raises(OSError, match="disk full"):
+        TorcsEnv(TRACK, pixels=True)
+    assert set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*")) <= before
 
 
 def test_missing_xvfb_or_xdotool_is_one_clear_error(monkeypatch, tmp_path):

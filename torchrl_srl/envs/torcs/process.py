@@ -241,13 +241,17 @@ class TorcsProcess:
         self.xdotool = _need_program("xdotool", "xdotool") if gui else None
         self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
         self.local_dir = self.workdir / "local"
-        shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
-        if gui:  # the GUI's Quick Race menu runs this file
-            self.race_file = self.local_dir / "config" / "raceman" / "quickrace.xml"
-            configure_gui(self.local_dir, pixels)
-        else:
-            self.race_file = self.workdir / "race.xml"
-        self.race_file.write_text(race)
+        try:
+            shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
+            if gui:  # the GUI's Quick Race menu runs this file
+                self.race_file = self.local_dir / "config" / "raceman" / "quickrace.xml"
+                configure_gui(self.local_dir, pixels)
+            else:
+                self.race_file = self.workdir / "race.xml"
+            self.race_file.write_text(race)
+        except BaseException:
+            shutil.rmtree(self.workdir, ignore_errors=True)  # nobody else can remove it
+            raise
         self.log_path = self.workdir / "torcs.log"
         self.display: VirtualDisplay | None = None
         self.proc: subprocess.Popen | None = None
