@@ -221,7 +221,7 @@ class TorcsProcess:
     with ``pixels`` also the virtual display GUI TORCS runs on."""
 
     #: Seconds between the Return presses that walk the menus to the race.
-    PRESS_INTERVAL_S = 0.2
+    PRESS_INTERVAL_S = 0.1
 
     def __init__(
         self,
