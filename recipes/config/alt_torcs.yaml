@@ -1,6 +1,7 @@
 defaults:
   - common
   - _self_
+  - tracks: procedural  # tracks=torcs for the real simulator
   - budget: full  # last, so that budget=smoke overrides this file too
 
 method: alt

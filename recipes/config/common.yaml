@@ -10,9 +10,8 @@ run_dir: null            # null: Hydra's output directory (runs/<recipe>/<date>/
 resume: null             # a run directory: continue that run from its latest checkpoint
 
 env:
-  backend: procedural    # procedural (the stand-in, no install needed) | torcs (real TORCS)
-  train_track: track1    # paper §IV: train on one of four tracks ...
-  test_tracks: [track2, track3, track4]  # ... and test on the other three
+  # backend, train_track and test_tracks come from the tracks group (tracks/procedural.yaml):
+  # paper §IV, train on one of four tracks and test on the other three.
   modalities: [pixels, track, car]       # §IV: o^RGB, o^T, o^C
   num_envs: 1            # cars collected in parallel; the update-to-data ratio stays K/k
   frame_skip: 5          # torchrl_srl.envs.constants.DEFAULT_FRAME_SKIP: 0.1 s per env step

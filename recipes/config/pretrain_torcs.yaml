@@ -1,12 +1,13 @@
 defaults:
   - common
   - _self_
+  - tracks: procedural  # tracks=torcs for the real simulator
   - budget: full  # last, so that budget=smoke overrides this file too
 
 # The on-line method after pre-training: rl | alt | fixed (representation fixed, §V "SR fixed").
 method: alt
 pretrain:
-  track: pretrain          # §IV: experiences from a separate fifth track
+  # track: from the tracks group; §IV: experiences from a separate fifth track
   collect_steps: 20000     # ours: one replay buffer (appendix capacity 2 * 10^4) of rl experience
   objective: srl_rl        # §V: pre-train with the SRL objectives (srl) or with them plus RL (srl_rl)
   sample_reuse: 16         # appendix K, applied to the fixed dataset

@@ -43,3 +43,12 @@ def test_bad_config_values_fail_fast_and_name_the_value(override, named, smoke_c
     with pytest.raises(ValueError, match=named):
         train(cfg, run_dir=tmp_path)
     assert not (tmp_path / "episodes.jsonl").exists()  # nothing was collected
+
+
+@pytest.mark.torcs
+def test_alt_runs_the_whole_pipeline_on_real_torcs(smoke_config, tmp_path):
+    cfg = smoke_config("alt_torcs", "tracks=torcs", VECTOR_ONLY)
+    result = train(cfg, run_dir=tmp_path)
+    assert result["env_steps"] == cfg.total_steps
+    evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
+    assert {e["track"] for e in evals} == {"e-track-2", "e-track-3", "e-track-4"}

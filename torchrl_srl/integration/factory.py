@@ -33,7 +33,8 @@ def make_env(
     """``num_envs`` cars on ``track`` with the ``procedural`` stand-in or real ``torcs``.
 
     The stand-in batches its cars in one env (``batch_size=num_envs``); TORCS runs one simulator
-    per car (a ``SerialEnv`` of ``TorcsEnv`` when ``num_envs > 1``).
+    per car (a ``SerialEnv`` of ``TorcsEnv`` when ``num_envs > 1``), in GUI mode when the
+    modalities include ``pixels``.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown env backend {backend!r}: expected one of {BACKENDS}")
@@ -54,8 +55,15 @@ def make_env(
     else:
         from torchrl_srl.envs.torcs import TorcsEnv
 
+        # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
+        # mode); leave "pixels" out of env.modalities for the fast console backend.
         make_one = functools.partial(
-            TorcsEnv, track, frame_skip=frame_skip, rules=rules, device=device
+            TorcsEnv,
+            track,
+            pixels="pixels" in modalities,
+            frame_skip=frame_skip,
+            rules=rules,
+            device=device,
         )
         env = make_one() if num_envs == 1 else SerialEnv(num_envs, make_one)
     if seed is not None:
