@@ -30,18 +30,8 @@ TRACK = "g-track-1"  # 2.06 km: a lap is ~1070 steps, well under a second of wal
 
 
 @pytest.fixture
-def make_env():
-    envs = []
-
-    def make(**kwargs):
-        env = TorcsEnv(kwargs.pop("track", TRACK), **kwargs)
-        envs.append(env)
-        return env
-
-    yield make
-    for env in envs:
-        if not env.is_closed:
-            env.close()
+def make_env(torcs_envs):
+    return torcs_envs
 
 
 def scr(td, name):

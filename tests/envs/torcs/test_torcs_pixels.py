@@ -27,18 +27,9 @@ STRAIGHT, HARD_TURN = 4, 0  # ACTION_TABLE: (0.0, 0.6) and (-0.5, 0.2), the shar
 
 
 @pytest.fixture
-def make_env():
-    envs = []
-
-    def make(**kwargs):
-        env = TorcsEnv(kwargs.pop("track", TRACK), pixels=True, **kwargs)
-        envs.append(env)
-        return env
-
-    yield make
-    for env in envs:
-        if not env.is_closed:
-            env.close()
+def make_env(torcs_envs):
+    """TorcsEnv with the camera on."""
+    return lambda **kwargs: torcs_envs(pixels=True, **kwargs)
 
 
 def drive(env, actions):
