@@ -15,6 +15,7 @@ from torchrl_srl.modules import (
     ReuseEmbedding,
     downsample_pixels,
     make_srl_model,
+    reusing_embeddings,
 )
 
 SUBSETS = [s for r in range(1, 4) for s in itertools.combinations(OBSERVATION_KEYS, r)]
@@ -114,6 +115,15 @@ def test_downsample_pixels_averages_2x2_blocks_of_the_normalised_image():
     assert target.sum().item() == pytest.approx(0.75)
 
 
+def test_reuse_embedding_outside_reusing_block_always_encodes():
+    model = make_srl_model(("car",))
+    td = transitions(2, ("car",)).exclude("next")
+    td["embedding"] = torch.full((2, 30), 7.0)  # e.g. the previous env step's, carried along
+    out = model.q_network[0](td.clone(False))["embedding"]
+    torch.testing.assert_close(out, model.encoder(td.exclude("embedding"))["embedding"])
+
+
+@reusing_embeddings()
 def test_reuse_embedding_reuses_exactly_when_re_encoding_would_give_the_same():
     model = make_srl_model(("car",))
     reuse = model.q_network[0]

@@ -4,7 +4,7 @@ import pytest
 import torch
 from torchrl.objectives import HardUpdate
 
-from torchrl_srl.modules import AffineHead, MultimodalEncoder, make_srl_model
+from torchrl_srl.modules import AffineHead, MultimodalEncoder, make_srl_model, reusing_embeddings
 from torchrl_srl.objectives import (
     PAPER_GAMMA,
     PAPER_TERMS,
@@ -82,7 +82,8 @@ def test_dqn_td_target_sends_no_gradient_through_the_next_embedding(transitions)
     dqn, _ = _sim(model)
     td = transitions(8)
     model.transition_encoder(td)
-    loss = dqn(td)["loss"]
+    with reusing_embeddings():  # what SRLLoss does around its RL term
+        loss = dqn(td)["loss"]
     g_root, g_next = torch.autograd.grad(
         loss, [td["embedding"], td["next", "embedding"]], allow_unused=True
     )

@@ -24,7 +24,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import HardUpdate
 
-from torchrl_srl.modules import SRLModel
+from torchrl_srl.modules import SRLModel, reusing_embeddings
 from torchrl_srl.objectives import (
     QFixLoss,
     SRLLoss,
@@ -266,8 +266,11 @@ def calibrate_qfix_coef(
         td = batch.copy()
         probe.model.transition_encoder(td)
         embeddings = [td.get(k) for k in probe.model.transition_encoder.out_keys]
-        rl_norm += _embedding_gradient_norm(sum_losses(probe.dqn(td.copy())), embeddings)
-        qfix_norm += _embedding_gradient_norm(sum_losses(probe.qfix(td)), embeddings)
+        with reusing_embeddings():  # differentiate through the embeddings just written
+            rl_loss = sum_losses(probe.dqn(td.copy()))
+            qfix_loss = sum_losses(probe.qfix(td))
+        rl_norm += _embedding_gradient_norm(rl_loss, embeddings)
+        qfix_norm += _embedding_gradient_norm(qfix_loss, embeddings)
     if qfix_norm == 0.0:
         raise ValueError("the SRL phase left the Q-values unchanged: cannot calibrate c_Qfix")
     return rl_norm / qfix_norm, rl_norm / len(batches), qfix_norm / len(batches)

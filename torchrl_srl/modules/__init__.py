@@ -11,6 +11,7 @@ from torchrl_srl.modules.embedding import (
     MultimodalEncoder,
     ReuseEmbedding,
     TransitionEncoder,
+    reusing_embeddings,
 )
 from torchrl_srl.modules.encoders import EMBEDDING_DIM, CarEncoder, PixelEncoder, TrackEncoder
 from torchrl_srl.modules.heads import (
@@ -44,4 +45,5 @@ __all__ = [
     "TransitionEncoder",
     "downsample_pixels",
     "make_srl_model",
+    "reusing_embeddings",
 ]

@@ -6,8 +6,9 @@
 - :class:`TransitionEncoder` writes ``"embedding"`` and ``("next", "embedding")`` for a batch of
   transitions in **one** encoder call (root and next observations concatenated along the batch),
   so that every SRL loss reads both and none re-runs the encoder.
-- :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
-  precomputed embedding only where re-encoding would give the same value and gradient. DQNLoss
+- :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: inside
+  :func:`reusing_embeddings` it reuses a precomputed embedding where re-encoding would give the
+  same value and gradient; everywhere else (acting, evaluation) it encodes. DQNLoss
   evaluates its value network three times: online on s_t (reused: the RL gradient reaches the
   encoder through the shared embedding), with detached online parameters on s_t+1 (double-DQN
   action choice: the next embedding is reused detached) and with the target parameters on s_t+1
@@ -18,7 +19,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+import contextvars
+from collections.abc import Iterator, Mapping, Sequence
 
 import torch
 from tensordict import TensorDictBase
@@ -165,8 +168,30 @@ class TransitionEncoder(TensorDictModuleBase):
         return tensordict
 
 
+_REUSING = contextvars.ContextVar("torchrl_srl_reusing_embeddings", default=False)
+
+
+@contextlib.contextmanager
+def reusing_embeddings() -> Iterator[None]:
+    """Let :class:`ReuseEmbedding` reuse the embeddings present in the tensordicts it is given.
+
+    Only a caller that has just written those embeddings from the same tensordict's observations
+    may open this block (``SRLLoss`` does, around its RL and Q-fix terms). Outside it the
+    Q-network always encodes: a tensordict that travels between env steps carries the previous
+    step's ``embedding`` along (``step_mdp`` keeps root keys), and reusing that would make a
+    policy act on a stale observation.
+    """
+    token = _REUSING.set(True)
+    try:
+        yield
+    finally:
+        _REUSING.reset(token)
+
+
 class ReuseEmbedding(TensorDictModuleBase):
     """Encoder stage that reuses a present ``out_key`` when that is what re-encoding would give.
+
+    Reuse happens only inside :func:`reusing_embeddings`; elsewhere this is the encoder.
 
     Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
 
@@ -205,7 +230,7 @@ class ReuseEmbedding(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.out_keys[0]
-        if key in tensordict.keys(True):
+        if _REUSING.get() and key in tensordict.keys(True):
             parameter_set = self._parameter_set()
             if parameter_set == "live":
                 return tensordict

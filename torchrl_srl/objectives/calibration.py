@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterable
 import torch
 from tensordict import TensorDictBase
 
+from torchrl_srl.modules.embedding import reusing_embeddings
 from torchrl_srl.objectives.composition import SRLLoss, sum_losses
 
 
@@ -41,7 +42,8 @@ def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -
             if not getattr(term, "probe", False)
         }
         if loss.rl_loss is not None:
-            values["rl"] = sum_losses(loss.rl_loss(td.copy()))
+            with reusing_embeddings():  # differentiate through the embeddings just written
+                values["rl"] = sum_losses(loss.rl_loss(td.copy()))
         for name, value in values.items():
             grads = torch.autograd.grad(value, embeddings, retain_graph=True, allow_unused=True)
             norm = sum(g.pow(2).sum() for g in grads if g is not None)

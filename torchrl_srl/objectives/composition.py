@@ -23,7 +23,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import nn
 from torchrl.objectives import DQNLoss, LossModule
 
-from torchrl_srl.modules.embedding import TransitionEncoder
+from torchrl_srl.modules.embedding import TransitionEncoder, reusing_embeddings
 from torchrl_srl.modules.model import SRLModel
 from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
 from torchrl_srl.objectives.diversity import DiversityLoss
@@ -216,13 +216,16 @@ class SRLLoss(LossModule):
         td = tensordict.copy()
         self.transition_encoder(td)
         out = {}
-        if self.rl_loss is not None:
-            out["loss_rl"] = sum_losses(self.rl_loss(td))
-            priority = getattr(self.rl_loss.tensor_keys, "priority", None)
-            if priority is not None and priority in td.keys(True):
-                tensordict.set(priority, td.get(priority))
-        if self.qfix is not None:
-            out["loss_qfix"] = self.qfix_coef * sum_losses(self.qfix(td))
+        # The embeddings were just written from td's own observations: the Q-network may reuse
+        # them (one encoder call per batch) instead of encoding again.
+        with reusing_embeddings():
+            if self.rl_loss is not None:
+                out["loss_rl"] = sum_losses(self.rl_loss(td))
+                priority = getattr(self.rl_loss.tensor_keys, "priority", None)
+                if priority is not None and priority in td.keys(True):
+                    tensordict.set(priority, td.get(priority))
+            if self.qfix is not None:
+                out["loss_qfix"] = self.qfix_coef * sum_losses(self.qfix(td))
         for name, term in self.terms.items():
             value = sum_losses(term(td))
             out[f"loss_{name}"] = self.term_weight(name) * value

@@ -1,0 +1,47 @@
+"""The acting policy sees each step's own observation (never an embedding carried over a step)."""
+
+import pytest
+import torch
+from torchrl.collectors import Collector
+
+from torchrl_srl.envs import ProceduralRacingEnv
+from torchrl_srl.integration.factory import make_exploration_policy
+from torchrl_srl.modules import make_srl_model
+
+
+def _greedy_on_fresh_observations(model, batch):
+    """Embedding and argmax-Q action of every step, encoded from that step's observations."""
+    with torch.no_grad():
+        fresh = model.encoder(batch.exclude("embedding", "action_value", "action").clone())
+        return fresh["embedding"], model.q_head(fresh)["action_value"].argmax(-1)
+
+
+@pytest.mark.parametrize("driver", ["collector", "rollout"])
+def test_greedy_policy_acts_on_each_steps_own_observation(driver):
+    torch.manual_seed(0)
+    env = ProceduralRacingEnv("track1", batch_size=1, pixels=False, start_noise=False)
+    env.set_seed(0)
+    model = make_srl_model(("track", "car"))
+    with torch.no_grad():  # greedy: full throttle (the car moves, observations change)
+        model.q_head.module.bias.copy_(torch.tensor([0.0, 0.0, 0.0, 0.0, 5.0, 0.0]))
+    policy = make_exploration_policy(model.q_network, env.action_spec, epsilon=0.0)
+    if driver == "collector":
+        collector = Collector(
+            env,
+            policy,
+            frames_per_batch=40,
+            total_frames=40,
+            auto_register_policy_transforms=False,
+        )
+        batch = next(iter(collector))
+        collector.shutdown()
+    else:
+        batch = env.rollout(40, policy, auto_reset=False, tensordict=env.reset())
+    batch = batch.reshape(-1)
+    embedding, action = _greedy_on_fresh_observations(model, batch)
+    with torch.no_grad():
+        action_value = model.q_head(batch.select("embedding").clone())["action_value"]
+    torch.testing.assert_close(batch["action_value"].detach(), action_value)
+    assert torch.unique(batch["car"], dim=0).shape[0] > 10  # the car moved: inputs changed
+    torch.testing.assert_close(batch["embedding"].detach(), embedding)
+    assert torch.equal(batch["action"].reshape(action.shape), action)
