@@ -43,6 +43,18 @@ def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return np.convolve(values, kernel, mode="valid")
 
 
+def _scripted_reference(track: str, max_speed_mps: float) -> tuple[float, int]:
+    """Mean reward per step and length of one episode of the scripted lane keeper (ground truth
+    inputs, brakes above ``max_speed_mps``): what "driving the track" looks like on this scale."""
+    from torchrl_srl.envs import ProceduralRacingEnv
+    from torchrl_srl.envs.torcs.scripted import LaneKeepingPolicy
+
+    env = ProceduralRacingEnv(track, pixels=False)
+    env.set_seed(0)
+    rollout = env.rollout(5000, LaneKeepingPolicy(max_speed_mps=max_speed_mps))
+    return rollout["next", "reward"].mean().item(), rollout.numel()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=30000)
@@ -55,6 +67,9 @@ def main() -> None:
         "--figure", type=Path, default=ROOT / "docs" / "images" / "learning_curve.png"
     )
     parser.add_argument("--window", type=int, default=10, help="episodes in the moving average")
+    parser.add_argument(
+        "overrides", nargs="*", help="extra Hydra overrides for every run, e.g. rl.reward_scale=1"
+    )
     args = parser.parse_args()
 
     start = time.perf_counter()
@@ -73,6 +88,7 @@ def main() -> None:
             f"checkpoint.interval_steps={args.steps}",
             f"run_dir={run_dir}",
             "logger.progress_bar=false",
+            *args.overrides,
         ]
         log = logs.enter_context((args.run_root / f"{method}.log").open("w"))
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -117,7 +133,18 @@ def main() -> None:
     eval_ax.set(
         xlabel="env steps", ylabel="mean reward per step", title="test tracks (best params)"
     )
-    train_ax.legend()
+    for max_speed, style in ((20.0, ":"), (30.0, "--")):
+        mean_reward, length = _scripted_reference(track, max_speed)
+        perf = normalised_performance(mean_reward, track, scales)
+        train_ax.axhline(
+            perf, color="grey", linestyle=style, label=f"scripted, {max_speed:.0f} m/s"
+        )
+        print(
+            f"reference: scripted lane keeper capped at {max_speed:.0f} m/s on {track}: "
+            f"{mean_reward:.2f} reward/step over a {length}-step episode "
+            f"(normalised {perf:.2f} on this run's scale)"
+        )
+    train_ax.legend(fontsize=7)
     eval_ax.legend(fontsize=7)
     fig.tight_layout()
     args.figure.parent.mkdir(parents=True, exist_ok=True)

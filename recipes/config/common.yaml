@@ -51,6 +51,11 @@ collector:
 rl:
   gamma: 0.95            # appendix: discount factor
   epsilon: 0.15          # appendix: epsilon-greedy during training
+  # ours: the learner's rewards are eq. (12) times this (v in units of 20 m/s; eq. (12) leaves
+  # v's unit open). Stored, logged and evaluated rewards stay eq. (12) in m/s. With raw m/s
+  # rewards (Q ~ 500) Adam at 3e-4 fitted Q too slowly: the greedy policy still drove straight
+  # into the first corner after 40k steps; bench/learning_check.py measures both.
+  reward_scale: 0.05
   target_update_interval: 500  # ours: RL updates between target refreshes (paper: "periodically")
 
 optim:

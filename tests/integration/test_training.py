@@ -36,6 +36,7 @@ def test_update_count_follows_reuse_times_new_data_over_batch_size(smoke_config,
         ("env.train_track=track9", "track9"),
         ("env.backend=carla", "carla"),
         ("srl.coefs=sometimes", "srl.coefs"),
+        ("rl.reward_scale=0", "rl.reward_scale"),
     ],
 )
 def test_bad_config_values_fail_fast_and_name_the_value(override, named, smoke_config, tmp_path):

@@ -26,6 +26,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs import RewardScaling
 from torchrl.record.loggers import TensorboardLogger
 from tqdm import tqdm
 
@@ -68,6 +69,9 @@ def validate_config(cfg: DictConfig) -> None:
     reuse = cfg.buffer.sample_reuse
     if isinstance(reuse, bool) or not isinstance(reuse, int | float) or not reuse > 0:
         raise ValueError(f"buffer.sample_reuse must be a positive number, got {reuse!r}")
+    scale = cfg.rl.reward_scale
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or not scale > 0:
+        raise ValueError(f"rl.reward_scale must be a positive number, got {scale!r}")
     if cfg.buffer.min_size < cfg.buffer.batch_size:
         raise ValueError(
             f"buffer.min_size ({cfg.buffer.min_size}) must be >= buffer.batch_size "
@@ -181,7 +185,11 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     )
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(
-        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device)
+        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device),
+        # The learner sees rewards times rl.reward_scale (stored and logged rewards stay eq. 12).
+        transform=None
+        if cfg.rl.reward_scale == 1
+        else RewardScaling(loc=0.0, scale=cfg.rl.reward_scale, in_keys=[("next", "reward")]),
     )
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     evaluator = Evaluator(
