@@ -70,9 +70,18 @@ def main() -> None:
     parser.add_argument(
         "overrides", nargs="*", help="extra Hydra overrides for every run, e.g. rl.reward_scale=1"
     )
+    parser.add_argument(
+        "--analyse-only",
+        action="store_true",
+        help="launch nothing: analyse the runs already under --run-root (e.g. cut short)",
+    )
     args = parser.parse_args()
 
     start = time.perf_counter()
+    if args.analyse_only:
+        run_dirs = {m: args.run_root / f"{m}_seed{args.seed}" for m in args.methods}
+        _analyse(args, run_dirs, wall_s=None)
+        return
     args.run_root.mkdir(parents=True, exist_ok=True)
     logs = contextlib.ExitStack()
     procs = {}
@@ -98,10 +107,12 @@ def main() -> None:
         if proc.wait() != 0:
             raise SystemExit(f"{method} run failed: see {args.run_root / (method + '.log')}")
     logs.close()
-    wall_s = time.perf_counter() - start
+    _analyse(args, {m: d for m, (_, d) in procs.items()}, wall_s=time.perf_counter() - start)
 
-    episodes = {m: _records(d / "episodes.jsonl") for m, (_, d) in procs.items()}
-    evals = {m: _records(d / "eval.jsonl") for m, (_, d) in procs.items()}
+
+def _analyse(args, run_dirs: dict[str, Path], wall_s: float | None) -> None:
+    episodes = {m: _records(d / "episodes.jsonl") for m, d in run_dirs.items()}
+    evals = {m: _records(d / "eval.jsonl") for m, d in run_dirs.items()}
     scales = track_scales([r for rs in episodes.values() for r in rs])
     fig, (train_ax, eval_ax) = plt.subplots(1, 2, figsize=(11, 4))
     summary = []
@@ -149,9 +160,9 @@ def main() -> None:
     fig.tight_layout()
     args.figure.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.figure, dpi=110)
-    print(
-        f"figure: {args.figure}; wall time {wall_s / 60:.1f} min for {args.steps} steps per method"
-    )
+    reached_steps = {m: rs[-1]["env_steps"] for m, rs in episodes.items()}
+    wall = f"wall time {wall_s / 60:.1f} min" if wall_s is not None else "analysed after the fact"
+    print(f"figure: {args.figure}; {wall}; env steps reached {reached_steps}")
     print(" ".join(summary))
 
 
