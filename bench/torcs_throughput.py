@@ -70,9 +70,7 @@ def raw_round_trips(env: TorcsEnv, steps: int, policy: LaneKeepingPolicy) -> Non
     for _ in range(steps):
         values = obs.values
         action = policy.choose(
-            values[protocol.F_ANGLE].item(),
-            values[protocol.F_TRACK_POS].item(),
-            values[protocol.F_SPEED_MPS].item(),
+            values[protocol.F_ANGLE], values[protocol.F_TRACK_POS], values[protocol.F_SPEED_MPS]
         )
         steer, accel_brake = ACTION_TABLE[action]
         obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))

@@ -102,8 +102,13 @@ def test_reward_and_termination_follow_the_shared_rules(make_env):
     # Hard left at low throttle: the car leaves the road and ends up pointing the wrong way.
     rollout = env.rollout(2000, constant_policy(1), break_when_any_done=True)
     nxt = rollout["next"]
-    expected = reward(nxt["state", "speed_mps"], nxt["state", "angle"], nxt["state", "track_pos"])
-    torch.testing.assert_close(nxt["reward"], expected, rtol=0, atol=0)
+    state = [nxt["state", key].squeeze(-1).tolist() for key in ("speed_mps", "angle", "track_pos")]
+    # Exactly the shared rule on the step's values as Python floats (TorcsEnv's one-car path), and
+    # the batched tensor form of the same rule up to float32 rounding.
+    per_step = torch.tensor([[reward(*values)] for values in zip(*state, strict=True)])
+    torch.testing.assert_close(nxt["reward"], per_step, rtol=0, atol=0)
+    batched = reward(nxt["state", "speed_mps"], nxt["state", "angle"], nxt["state", "track_pos"])
+    torch.testing.assert_close(nxt["reward"], batched)
     wrong_way = torch.cos(nxt["state", "angle"]) < 0
     assert nxt["terminated"][-1].item() and not nxt["truncated"][-1].item()
     assert not nxt["done"][:-1].any()

@@ -1,10 +1,10 @@
 """The wire format: both sides agree, valid messages parse, anything else is a ProtocolError."""
 
+import math
 import re
 import struct
 
 import pytest
-import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -63,8 +63,8 @@ def obs_datagram(episode=3, step=7, flags=0, values=None, layout=LAYOUT, image=b
 
 
 def parse_bytes(data: bytes, layout=LAYOUT):
-    buffer = torch.zeros(max(len(data), 1), dtype=torch.uint8)
-    buffer[: len(data)] = torch.frombuffer(bytearray(data), dtype=torch.uint8) if data else 0
+    buffer = bytearray(layout.receive_bytes)  # as the client receives it
+    buffer[: len(data)] = data
     return protocol.parse(buffer, len(data), layout)
 
 
@@ -72,17 +72,16 @@ def test_valid_observation_parses_to_its_values():
     message = parse_bytes(obs_datagram(flags=protocol.FLAG_LAP_COMPLETE))
     assert isinstance(message, protocol.Observation)
     assert (message.episode, message.step, message.flags) == (3, 7, protocol.FLAG_LAP_COMPLETE)
-    assert message.values.tolist() == [float(i) for i in range(LAYOUT.n_floats)]
-    assert message.image.numel() == 0
+    assert list(message.values) == [float(i) for i in range(LAYOUT.n_floats)]
+    assert LAYOUT.image == slice(LAYOUT.size, LAYOUT.size)
 
 
 def test_camera_image_is_carried_after_the_values():
     layout = protocol.ObsLayout(LAYOUT.n_track, LAYOUT.n_lookahead, pixels=2)
     image = bytes(range(12))
     message = parse_bytes(obs_datagram(layout=layout, image=image), layout)
-    assert message.image.dtype == torch.uint8
-    assert bytes(message.image.numpy()) == image
-    assert message.values.tolist() == [float(i) for i in range(layout.n_floats)]
+    assert bytes(message.data[layout.image]) == image
+    assert list(message.values) == [float(i) for i in range(layout.n_floats)]
 
 
 def test_image_of_the_wrong_size_is_rejected_with_both_sizes():
@@ -145,8 +144,8 @@ def test_corrupted_observations_parse_or_are_rejected(edits, cut):
         return
     # Whatever got through is a complete, finite message of the expected layout.
     if isinstance(message, protocol.Observation):
-        assert message.values.shape == (LAYOUT.n_floats,)
-        assert torch.isfinite(message.values).all()
+        assert len(message.values) == LAYOUT.n_floats
+        assert all(math.isfinite(v) for v in message.values)
 
 
 def test_commands_have_the_sizes_the_bridge_expects():

@@ -20,6 +20,7 @@ renders the driver's view of every observed state itself (see ``bridge/srl_bridg
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Sequence
 
 import torch
@@ -54,6 +55,8 @@ from torchrl_srl.envs.torcs.link import BridgeLink
 from torchrl_srl.envs.torcs.paths import TorcsInstall, load_install
 
 SCR_KEY = "scr"
+#: What TorcsEnv writes into the receive buffer's client slot: reward, terminated, truncated, done.
+_SLOT = struct.Struct("<f???")
 
 
 class TorcsFaultError(RuntimeError):
@@ -216,13 +219,17 @@ class TorcsEnv(EnvBase):
             start_timeout_s=float(start_timeout_s),
             torcs_cpus=cpus,
         )
-        # The payload split in one call: car, track_pos, angle, speed, distance, elapsed, track,
-        # curvature ahead, SCR block (protocol.h's order).
-        self._sizes = [CAR_DIM, 1, 1, 1, 1, 1, self.layout.n_track, self.layout.n_lookahead]
-        self._sizes.append(protocol.SCR_FLOATS)
+        # Every tensor of a step is a view of the datagram's receive buffer (never reused): one
+        # float32 view split in one call into the header words (unused), car, track_pos, angle,
+        # speed, distance, elapsed, track, curvature ahead, SCR block (protocol.h's order), the
+        # image and padding (unused: the image is viewed as bytes), the reward slot and the flag
+        # word; then one bool view of the flag bytes (terminated, truncated, done).
+        layout = self.layout
+        self._slot = layout.client_slot_offset
+        self._sizes = [protocol.OBS_PAYLOAD_OFFSET // 4, CAR_DIM, 1, 1, 1, 1, 1]
+        self._sizes += [layout.n_track, layout.n_lookahead, protocol.SCR_FLOATS]
+        self._sizes += [(self._slot - layout.size) // 4, 1, 1]
         self._scr_slices = list(protocol.SCR_SLICES.items()) if named_scr else None
-        self._true = torch.ones(1, dtype=torch.bool)
-        self._false = torch.zeros(1, dtype=torch.bool)
         self._cpu = self.device is None or self.device.type == "cpu"
 
     # --- TorchRL interface -----------------------------------------------------------------------
@@ -234,10 +241,7 @@ class TorcsEnv(EnvBase):
         for attempt in range(1, 4):
             obs = link.begin(link.episode + 1)
             if isinstance(obs, protocol.Observation):
-                no = torch.zeros(1, dtype=torch.bool)
-                return self._observation_td(
-                    obs.values.split_with_sizes(self._sizes), no, no.clone(), obs.image
-                )
+                return self._tensordict(obs.data, 0.0, False, False, with_reward=False)
             link.fault(f"no first observation at reset (attempt {attempt}): {obs}")
         hint = (
             " (pixels=True needs OpenGL on the virtual display: Mesa's libgl1-mesa-dri, from "
@@ -259,26 +263,20 @@ class TorcsEnv(EnvBase):
         link = self._link
         obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))
         if not isinstance(obs, protocol.Observation):
-            # A fault: the episode ends here, truncated, with the last observation and no reward.
+            # A fault: the episode ends here, truncated, with the last observation and no reward
+            # (in a copy of its buffer: the last step's tensors stay as they were).
             link.fault(obs)
-            parts = link.last_values.split_with_sizes(self._sizes)
-            td = self._observation_td(
-                parts, self._false.clone(), self._true.clone(), link.last_image
-            )
-            td.set("reward", torch.zeros(1, device=self.device))
-            return td
-        parts = obs.values.split_with_sizes(self._sizes)
-        _, track_pos, angle, speed, _, elapsed, *_ = parts
-        lap_complete = self._true if obs.flags & protocol.FLAG_LAP_COMPLETE else self._false
-        terminated = self.rules.terminated(angle, speed, elapsed, lap_complete)
-        if obs.flags & protocol.FLAG_CAR_OUT:  # TORCS's own rules took the car out: not a state
-            truncated = self._true.clone()  # the agent could learn to avoid
-        else:
-            truncated = self.rules.truncated(torch.tensor([obs.step]))
-        td = self._observation_td(parts, terminated, truncated, obs.image)
-        rew = reward(speed, angle, track_pos)
-        td.set("reward", rew if self._cpu else rew.to(self.device))
-        return td
+            return self._tensordict(bytearray(link.last_observation.data), 0.0, False, True)
+        # The shared rules on this step's values as Python floats (one car: no tensor ops).
+        values = obs.values
+        angle = values[protocol.F_ANGLE]
+        speed = values[protocol.F_SPEED_MPS]
+        lap_complete = bool(obs.flags & protocol.FLAG_LAP_COMPLETE)
+        terminated = self.rules.terminated(angle, speed, values[protocol.F_ELAPSED_S], lap_complete)
+        # TORCS's own rules taking the car out is not a state the agent could learn to avoid.
+        truncated = bool(obs.flags & protocol.FLAG_CAR_OUT) or self.rules.truncated(obs.step)
+        rew = reward(speed, angle, values[protocol.F_TRACK_POS])
+        return self._tensordict(obs.data, rew, terminated, truncated)
 
     @property
     def garbled_datagrams(self) -> int:
@@ -301,16 +299,24 @@ class TorcsEnv(EnvBase):
         return self._link.torcs.pid if self._link.torcs.alive() else None
 
     # --- tensordicts -----------------------------------------------------------------------------
-    # Built with TensorDict._new_unsafe from views of one per-step float tensor: the public
-    # constructor's checks cost more than the whole TORCS round trip (bench/torcs_throughput.py).
-    def _observation_td(
+    # Built with TensorDict._new_unsafe from views of the step's receive buffer: the public
+    # constructor's checks, and a tensor per value, cost more than the whole TORCS round trip
+    # (bench/torcs_throughput.py). The entries are exactly the specs' keys, dtypes and shapes
+    # (tests/envs/torcs/test_torcs_env.py checks that against EnvBase's own completion pass).
+    def _tensordict(
         self,
-        parts: Sequence[torch.Tensor],
-        terminated: torch.Tensor,
-        truncated: torch.Tensor,
-        image: torch.Tensor,
+        data: bytearray,
+        rew: float,
+        terminated: bool,
+        truncated: bool,
+        *,
+        with_reward: bool = True,
     ) -> TensorDict:
-        car, track_pos, angle, speed, distance, _, track, curvature, scr = parts
+        _SLOT.pack_into(data, self._slot, rew, terminated, truncated, terminated or truncated)
+        floats = torch.frombuffer(data, dtype=torch.float32).split_with_sizes(self._sizes)
+        _, car, track_pos, angle, speed, distance, _, track, curvature, scr, _, rew_t, _ = floats
+        flags = torch.frombuffer(data, dtype=torch.bool, count=3, offset=self._slot + 4)
+        terminated_t, truncated_t, done_t = flags.split(1)
         unscalar = torch.Size([])
         state = TensorDict._new_unsafe(
             {
@@ -331,11 +337,17 @@ class TorcsEnv(EnvBase):
             CAR_KEY: car,
             STATE_KEY: state,
             SCR_KEY: scr,
-            "terminated": terminated,
-            "truncated": truncated,
-            "done": terminated | truncated,
+            "terminated": terminated_t,
+            "truncated": truncated_t,
+            "done": done_t,
         }
+        if with_reward:
+            entries["reward"] = rew_t
         if self.pixels:  # the wire's rows x columns x RGB, as channels first
+            layout = self.layout
+            image = torch.frombuffer(
+                data, dtype=torch.uint8, count=layout.image_bytes, offset=layout.size
+            )
             entries[PIXELS_KEY] = image.view(IMAGE_SIZE, IMAGE_SIZE, IMAGE_CHANNELS).permute(
                 2, 0, 1
             )

@@ -14,8 +14,6 @@ import logging
 import socket
 import time
 
-import torch
-
 from torchrl_srl.envs.torcs import protocol
 from torchrl_srl.envs.torcs.paths import TorcsInstall
 from torchrl_srl.envs.torcs.process import TorcsProcess
@@ -56,8 +54,7 @@ class BridgeLink:
         self.step = 0  # the step of the last OBS received, the one the bridge waits on
         self.awaiting_reply = False  # the bridge blocks on our reply to OBS(episode, step)
         self.races_left = 0
-        self.last_values = None  # float32 payload of the last OBS
-        self.last_image = None  # its camera image (uint8, empty without a camera)
+        self.last_observation: protocol.Observation | None = None
         #: Datagrams the parser rejected, stale ones discarded, faults recovered from.
         self.garbled_datagrams = 0
         self.stale_datagrams = 0
@@ -106,9 +103,9 @@ class BridgeLink:
         size = layout.size + layout.image_bytes + 1
         while True:
             # A fresh buffer per datagram: the tensors handed out are views of it.
-            buffer = torch.empty(size, dtype=torch.uint8)
+            buffer = bytearray(layout.receive_bytes)
             try:
-                length, peer = sock.recvfrom_into(buffer.numpy())
+                length, peer = sock.recvfrom_into(buffer, size)
             except TimeoutError:
                 if step == 0:
                     self.torcs.press_start()  # GUI mode: walk the menus to the race
@@ -142,8 +139,7 @@ class BridgeLink:
             self.peer = peer
             self.step = step
             self.awaiting_reply = True
-            self.last_values = message.values
-            self.last_image = message.image
+            self.last_observation = message
             return message
 
     def fault(self, reason: str) -> None:

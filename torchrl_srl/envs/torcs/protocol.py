@@ -8,6 +8,10 @@ waits for. An OBS carries flags, the counts of range finders and curvature looka
 of the camera image (0 without one), then float32 values: the core block (SI units, the shared env
 keys' conventions), the range finders, the curvature lookahead and the SCR block (SCR names, units
 and signs), then the image (side x side RGB bytes, top row first).
+
+A fixed binary layout, so parsing is a few ``struct`` calls (no text, no tensors): the client
+receives each datagram into a fresh buffer of ``ObsLayout.receive_bytes`` and makes its tensors as
+views of that buffer (see ``TorcsEnv``).
 """
 
 from __future__ import annotations
@@ -15,9 +19,8 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
-
-import torch
 
 MAGIC_OBS = 0x4F4C5253  # "SRLO"
 MAGIC_CMD = 0x434C5253  # "SRLC"
@@ -86,6 +89,10 @@ FIXED_FLOATS = CORE_FLOATS + SCR_FLOATS
 MAX_TRACK = 64
 MAX_LOOKAHEAD = 16
 MAX_PIXELS = 128
+#: Bytes at the end of the client's receive buffer (after the datagram, one spare byte and
+#: padding to 4) that the client fills in itself: TorcsEnv writes its step's reward (float32) and
+#: done flags (bool bytes) there, so that one allocation holds every tensor of a step.
+CLIENT_SLOT_BYTES = 8
 
 
 class ProtocolError(ValueError):
@@ -123,6 +130,28 @@ class ObsLayout:
         return 3 * self.pixels * self.pixels
 
     @property
+    def image(self) -> slice:
+        """Where the camera image sits in an OBS datagram (bytes)."""
+        return slice(self.size, self.size + self.image_bytes)
+
+    @property
+    def client_slot_offset(self) -> int:
+        """Byte offset of the CLIENT_SLOT_BYTES in a receive buffer: after the longest valid
+        datagram plus one spare byte (an oversized datagram reaches the parser whole), rounded
+        up to a float32 boundary."""
+        return (self.size + self.image_bytes + 1 + 3) // 4 * 4
+
+    @property
+    def receive_bytes(self) -> int:
+        """Size of the client's receive buffer for one datagram (a multiple of 4)."""
+        return self.client_slot_offset + CLIENT_SLOT_BYTES
+
+    @cached_property
+    def floats(self) -> struct.Struct:
+        """The float32 payload of an OBS, unpacked from offset OBS_PAYLOAD_OFFSET."""
+        return struct.Struct(f"<{self.n_floats}f")
+
+    @property
     def track(self) -> slice:
         return slice(CORE_FLOATS, CORE_FLOATS + self.n_track)
 
@@ -144,16 +173,16 @@ class ObsLayout:
 
 
 class Observation(NamedTuple):
-    """A parsed OBS: ``values`` is a float32 tensor of ``layout.n_floats`` values and ``image`` a
-    uint8 tensor of ``layout.image_bytes`` (empty without a camera), both views of the receive
-    buffer, which is never reused. A NamedTuple: one is made per
-    step, and a frozen dataclass costs several times more to build."""
+    """A parsed OBS: ``values`` holds its ``layout.n_floats`` float32 values as Python floats and
+    ``data`` is the buffer it was parsed from (the client's tensors are views of it; it is never
+    reused). A NamedTuple: one is made per step, and a frozen dataclass costs several times more
+    to build."""
 
     episode: int
     step: int
     flags: int
-    values: torch.Tensor
-    image: torch.Tensor
+    values: tuple[float, ...]
+    data: bytearray
 
 
 class Bye(NamedTuple):
@@ -163,8 +192,8 @@ class Bye(NamedTuple):
     step: int
 
 
-def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation | Bye:
-    """Parse the first ``length`` bytes of a uint8 ``buffer`` (the datagram as received).
+def parse(data, length: int, layout: ObsLayout) -> Observation | Bye:
+    """Parse the first ``length`` bytes of ``data`` (any buffer: the datagram as received).
 
     Raises :class:`ProtocolError` for anything that is not exactly a message of this layout.
     """
@@ -172,7 +201,6 @@ def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation |
         raise ProtocolError(
             f"datagram of {length} bytes is shorter than the {HEADER_BYTES}-byte header"
         )
-    data = buffer.numpy()
     magic, version, kind, episode, step = HEADER.unpack_from(data)
     if magic != MAGIC_OBS:
         raise ProtocolError(f"bad magic 0x{magic:08x} (expected 0x{MAGIC_OBS:08x})")
@@ -203,10 +231,11 @@ def parse(buffer: torch.Tensor, length: int, layout: ObsLayout) -> Observation |
         raise ProtocolError(
             f"OBS of {length} bytes, expected {layout.size} + {image_bytes} image bytes"
         )
-    values = buffer[OBS_PAYLOAD_OFFSET : layout.size].view(torch.float32)
-    if not math.isfinite(values.sum().item()):
+    values = layout.floats.unpack_from(data, OBS_PAYLOAD_OFFSET)
+    # A sum in double precision of float32 values cannot overflow: it is finite iff all are.
+    if not math.isfinite(sum(values)):
         raise ProtocolError("OBS holds a non-finite value")
-    return Observation(episode, step, flags, values, buffer[layout.size : length])
+    return Observation(episode, step, flags, values, data)
 
 
 def encode_act(episode: int, step: int, steer: float, accel: float, brake: float) -> bytes:
