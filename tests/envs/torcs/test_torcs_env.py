@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 import torch
-from torchrl.envs import ParallelEnv, SerialEnv
-from torchrl.envs.utils import check_env_specs
+from tensordict import is_tensor_collection
+from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
+from torchrl.envs.utils import _StepMDP, check_env_specs
 
 from torchrl_srl.envs.constants import (
     NUM_TRACK_SENSORS,
@@ -55,6 +56,49 @@ def test_specs_pass_check_env_specs(make_env, named_scr):
         assert td["scr", "wheelSpinVel"].shape == (4,)
     else:
         assert td["scr"].shape == (protocol.SCR_FLOATS,)
+
+
+def same_entries(a, b):
+    """The same keys, every leaf the very same tensor, no nested tensordict shared."""
+    assert set(a.keys(True, True)) == set(b.keys(True, True))
+    for key in a.keys(True, True):
+        assert a.get(key) is b.get(key), key
+    for key in a.keys(True):
+        if is_tensor_collection(a.get(key)):
+            assert a.get(key) is not b.get(key), key
+    assert (a.batch_size, a.device) == (b.batch_size, b.device)
+
+
+@pytest.mark.parametrize("named_scr", [False, True])
+def test_step_output_is_complete_and_step_mdp_matches_torchrls(make_env, named_scr):
+    env = make_env(named_scr=named_scr)
+    reference = _StepMDP(env, exclude_action=False)
+    policy = LaneKeepingPolicy()
+
+    def policy_with_extras(td):
+        # Entries a policy may add, at the root and nested: step_mdp carries them over.
+        td.set("extra", torch.ones(2))
+        td.set(("aux", "value"), torch.zeros(1))
+        td.set(("state", "probe"), torch.zeros(3))
+        return policy(td)
+
+    td = env.reset()
+    for _ in range(30):
+        stepped = env.step(policy_with_extras(td))
+        out = stepped["next"]
+        # EnvBase's completion pass (which TorcsEnv skips) would change nothing.
+        completed = EnvBase._step_proc_data(env, out.copy())
+        same_entries(completed, out)
+        for key, spec in env.full_done_spec.items():
+            assert out[key].shape == spec.shape and out[key].dtype == spec.dtype
+        assert out["reward"].shape == env.reward_spec.shape
+        expected = reference(stepped)
+        td = env._step_mdp(stepped)
+        same_entries(td, expected)
+        assert td["state"] is not stepped["state"] and td["state"] is not out["state"]
+    # With type checks on, EnvBase's own pass runs (and passes).
+    env.run_type_checks = True
+    env.step(policy(td))
 
 
 def test_lane_keeping_completes_a_lap(make_env):

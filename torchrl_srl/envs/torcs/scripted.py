@@ -10,7 +10,7 @@ import torch
 from tensordict import TensorDictBase
 
 from torchrl_srl.envs.actions import ACTION_TABLE
-from torchrl_srl.envs.constants import ANGLE_KEY, SPEED_KEY, TRACK_POS_KEY
+from torchrl_srl.envs.constants import ANGLE_KEY, SPEED_KEY, STATE_KEY, TRACK_POS_KEY
 
 _BRAKE = next(i for i, (steer, ab) in enumerate(ACTION_TABLE) if steer == 0.0 and ab < 0)
 _STRAIGHT = next(i for i, (steer, ab) in enumerate(ACTION_TABLE) if steer == 0.0 and ab > 0)
@@ -52,6 +52,15 @@ class LaneKeepingPolicy:
         return self._soft_left if steer > 0 else self._soft_right
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        if not td.batch_size:  # one car (TorcsEnv): three scalars, no list round trips
+            state = td.get(STATE_KEY)
+            action = self.choose(
+                state.get("angle").item(),
+                state.get("track_pos").item(),
+                state.get("speed_mps").item(),
+            )
+            td.set("action", torch.full((), action, dtype=torch.int64))
+            return td
         angle = td.get(ANGLE_KEY).reshape(-1).tolist()
         track_pos = td.get(TRACK_POS_KEY).reshape(-1).tolist()
         speed = td.get(SPEED_KEY).reshape(-1).tolist()
