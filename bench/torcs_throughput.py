@@ -1,16 +1,24 @@
 """Steps per second of one TorcsEnv in ``rollout`` against the raw bridge and TorchRL's own cost.
 
     PYTHONPATH=. python bench/torcs_throughput.py [--steps 5000] [--track g-track-1] [--pin-cpu 0]
+        [--gc-freeze]
 
-Measured in one run, each the median of ``--repeats`` timings:
+Measured in one run, each the median of ``--repeats`` timings (interleaved):
 - ``torcs``: ``TorcsEnv.rollout`` with the scripted lane-keeping policy; time spent in resets is
   taken out (resets are reported on their own line);
 - ``raw``: the same bridge round trips (same socket, parser and process) without EnvBase;
-- ``noop_envbase``: an ``EnvBase`` with TorcsEnv's specs whose step does nothing but hand out a
-  fresh copy of a zero tensordict, rolled out with the same policy.
+- ``noop_envbase``: an ``EnvBase`` with TorcsEnv's specs whose step does nothing but hand out new
+  tensordicts of zeros (no tensor made), through TorchRL's own step machinery, rolled out with
+  the same policy; ``noop_fast`` is the same env with the per-step fast paths TorcsEnv uses
+  (``torchrl_srl.envs.fastpath.CompleteStepMixin``), printed on its own line.
+Each also gets its CPU time per step: this process's (``time.process_time``) and, for ``torcs``
+and ``raw``, TORCS's (``/proc/<pid>/stat``), with the rate that CPU time alone allows: in strict
+lockstep nothing overlaps, so on an idle machine the wall time per step approaches their sum
+(plus the loopback wake-ups), while on a loaded one the wall figures also hold other processes'
+time slices.
 Also: two TorcsEnv workers in a ``ParallelEnv`` and in a ``SerialEnv`` (total steps/s), and the
 time per reset (the next race in the same TORCS process, and a fresh TORCS launch).
-Last line: ``torcs=N raw=M noop_envbase=K``.
+Last line: ``torcs=N raw=M noop_envbase=K`` (wall-clock steps/s).
 Timings on a shared 2-core VM are noisy; compare figures from the same run.
 """
 
@@ -18,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import os
 import statistics
 import time
@@ -27,12 +36,17 @@ from tensordict import TensorDict
 from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
 
 from torchrl_srl.envs.actions import ACTION_TABLE
+from torchrl_srl.envs.fastpath import CompleteStepMixin
 from torchrl_srl.envs.torcs import TorcsEnv, protocol
 from torchrl_srl.envs.torcs.scripted import LaneKeepingPolicy
 
 
 class NoopEnv(EnvBase):
-    """Does nothing, with TorcsEnv's specs: the per-step cost of EnvBase and rollout alone."""
+    """Does nothing, with TorcsEnv's specs: the per-step cost of EnvBase and rollout alone.
+
+    Each step hands out new tensordicts of the specs' structure holding the same zero tensors (a
+    shallow copy: the cheapest complete output, no tensor is made), through TorchRL's own step
+    machinery (its completion pass and step_mdp)."""
 
     def __init__(self, template: TorcsEnv) -> None:
         super().__init__(batch_size=template.batch_size)
@@ -44,13 +58,25 @@ class NoopEnv(EnvBase):
         self._zero_next = self._zero.clone().update(self.full_reward_spec.zero())
 
     def _reset(self, tensordict=None, **kwargs) -> TensorDict:
-        return self._zero.clone()
+        return self._zero.copy()
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        return self._zero_next.clone()
+        return self._zero_next.copy()
 
     def _set_seed(self, seed) -> None:
         pass
+
+
+class FastNoopEnv(CompleteStepMixin, NoopEnv):
+    """NoopEnv with the per-step fast paths TorcsEnv uses (CompleteStepMixin): what is left of
+    EnvBase's cost for an env built like TorcsEnv."""
+
+
+def process_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a process has used so far, from /proc."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def timed(fn, repeats: int) -> float:
@@ -79,20 +105,36 @@ def raw_round_trips(env: TorcsEnv, steps: int, policy: LaneKeepingPolicy) -> Non
 
 
 class CallTimer:
-    """Replaces ``owner.<name>`` by a wrapper that adds up the seconds spent in it."""
+    """Replaces ``owner.<name>`` by a wrapper that adds up the seconds (wall and this process's
+    CPU) spent in it."""
 
     def __init__(self, owner, name: str) -> None:
         self.inner = getattr(owner, name)
-        self.seconds, self.count = 0.0, 0
+        self.seconds, self.cpu_seconds, self.count = 0.0, 0.0, 0
         setattr(owner, name, self)
 
     def __call__(self, *args, **kwargs):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             return self.inner(*args, **kwargs)
         finally:
             self.seconds += time.perf_counter() - start
+            self.cpu_seconds += time.process_time() - start_cpu
             self.count += 1
+
+
+class GcTimer:
+    """Adds up the wall seconds the cyclic garbage collector runs (``gc.callbacks``)."""
+
+    def __init__(self) -> None:
+        self.seconds, self._start = 0.0, 0.0
+        gc.callbacks.append(self)
+
+    def __call__(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._start = time.perf_counter()
+        else:
+            self.seconds += time.perf_counter() - self._start
 
 
 def main() -> None:
@@ -110,6 +152,13 @@ def main() -> None:
         help="pin this process and its TORCS to one CPU (lockstep: no cross-CPU wake-ups); "
         "the two-worker figures are then skipped",
     )
+    parser.add_argument(
+        "--gc-freeze",
+        action="store_true",
+        help="gc.freeze() once set up: the cyclic garbage collector then no longer walks the "
+        "~340k objects of the imports (torch, torchrl, ...) in its full collections, which a "
+        "long rollout's per-step tensordicts trigger",
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     kwargs = {"track": args.track}
@@ -121,30 +170,63 @@ def main() -> None:
     policy = LaneKeepingPolicy()
 
     env = TorcsEnv(**kwargs)
-    noop = NoopEnv(env)
+    noop, fast_noop = NoopEnv(env), FastNoopEnv(env)
     resets, steps, acts = (
         CallTimer(env, "_reset"),
         CallTimer(env, "_step"),
         CallTimer(env._link, "act"),
     )
-    noop.rollout(100, policy)
-    env.rollout(100, policy, break_when_any_done=False)  # warm-up
-    # Interleaved, so that the VM's slow and fast phases hit all three alike.
-    noop_times, raw_times, torcs_times, own_times = [], [], [], []
+    for warm_up in (noop, fast_noop, env):
+        warm_up.rollout(100, policy, break_when_any_done=False)
+    print(f"objects tracked by the garbage collector: {len(gc.get_objects())}")
+    if args.gc_freeze:
+        gc.collect()
+        gc.freeze()
+    collector = GcTimer()
+
+    def rollout(which):
+        return lambda: which.rollout(args.steps, policy, break_when_any_done=False)
+
+    runs = {
+        "noop": rollout(noop),
+        "noop_fast": rollout(fast_noop),
+        "raw": lambda: raw_round_trips(env, args.steps, policy),
+        "torcs": rollout(env),
+    }
+    wall = {name: [] for name in runs}
+    cpu = {name: [] for name in runs}  # (this process, TORCS) CPU seconds per step
+    gc_s = {name: [] for name in runs}
+    own_times = []
+    # Interleaved, so that the VM's slow and fast phases hit all of them alike.
     for _ in range(args.repeats):
-        noop_times.append(
-            timed(lambda: noop.rollout(args.steps, policy, break_when_any_done=False), 1)
-        )
-        raw_times.append(timed(lambda: raw_round_trips(env, args.steps, policy), 1))
-        resets.seconds = steps.seconds = acts.seconds = 0.0
-        start = time.perf_counter()
-        env.rollout(args.steps, policy, break_when_any_done=False)
-        torcs_times.append(time.perf_counter() - start - resets.seconds)
-        own_times.append((steps.seconds - acts.seconds) / args.steps)
-    noop_s, raw_s, torcs_s = map(statistics.median, (noop_times, raw_times, torcs_times))
+        for name, run in runs.items():
+            resets.seconds = resets.cpu_seconds = steps.seconds = acts.seconds = 0.0
+            collector.seconds = 0.0
+            pid = env.torcs_pid
+            torcs_cpu = process_cpu_s(pid) if pid is not None else 0.0
+            start, start_cpu = time.perf_counter(), time.process_time()
+            run()
+            wall[name].append((time.perf_counter() - start - resets.seconds) / args.steps)
+            own_cpu = (time.process_time() - start_cpu - resets.cpu_seconds) / args.steps
+            # TORCS's CPU time only when the same process ran the whole time (no relaunch).
+            same = pid is not None and env.torcs_pid == pid
+            torcs_cpu = (process_cpu_s(pid) - torcs_cpu) / args.steps if same else float("nan")
+            cpu[name].append((own_cpu, torcs_cpu if name in ("raw", "torcs") else 0.0))
+            gc_s[name].append(collector.seconds / args.steps)
+            if name == "torcs":
+                own_times.append((steps.seconds - acts.seconds) / args.steps)
     print(f"resets during the rollouts: {resets.count}, faults: {env.faults}")
     own_us = statistics.median(own_times) * 1e6
     print(f"TorcsEnv._step's own work (outside the bridge round trip): {own_us:.0f} us/step")
+    for name in runs:
+        own = statistics.median(c[0] for c in cpu[name]) * 1e6
+        torcs_cpu = statistics.median(c[1] for c in cpu[name]) * 1e6
+        print(
+            f"{name:9s}: {statistics.median(wall[name]) * 1e6:6.1f} us/step wall "
+            f"({statistics.median(gc_s[name]) * 1e6:5.1f} in the garbage collector), CPU "
+            f"{own:6.1f} us this process + {torcs_cpu:5.1f} us TORCS "
+            f"(CPU-bound rate {1e6 / (own + torcs_cpu):6.0f}/s)"
+        )
 
     next_race_s = timed(env.reset, args.resets)
     env.close()
@@ -165,7 +247,9 @@ def main() -> None:
             f"2 workers ({batched_cls.__name__}): {2 * args.steps / batched_s:.0f} steps/s in total"
         )
 
-    torcs, raw, noop_rate = (round(args.steps / s) for s in (torcs_s, raw_s, noop_s))
+    torcs, raw, noop_rate = (
+        round(1 / statistics.median(wall[k])) for k in ("torcs", "raw", "noop")
+    )
     print(f"torcs={torcs} raw={raw} noop_envbase={noop_rate}")
 
 

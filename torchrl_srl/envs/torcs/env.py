@@ -24,7 +24,7 @@ import struct
 from collections.abc import Sequence
 
 import torch
-from tensordict import TensorDict, is_tensor_collection
+from tensordict import TensorDict
 from torchrl.data import Composite, TensorSpec, Unbounded
 from torchrl.envs import EnvBase
 
@@ -43,6 +43,7 @@ from torchrl_srl.envs.constants import (
     TRACK_SENSOR_ANGLES_DEG,
     TRACK_SENSOR_RANGE_M,
 )
+from torchrl_srl.envs.fastpath import CompleteStepMixin
 from torchrl_srl.envs.rules import TerminationRules, reward
 from torchrl_srl.envs.specs import (
     make_action_spec,
@@ -78,7 +79,7 @@ def make_scr_spec(named: bool, device: torch.device | str | None = None) -> Tens
     )
 
 
-class TorcsEnv(EnvBase):
+class TorcsEnv(CompleteStepMixin, EnvBase):
     """One car on a TORCS track, stepped at ``frame_skip`` x 0.02 s per env step.
 
     Args:
@@ -231,22 +232,6 @@ class TorcsEnv(EnvBase):
         self._sizes += [(self._slot - layout.size) // 4, 1, 1]
         self._scr_slices = list(protocol.SCR_SLICES.items()) if named_scr else None
         self._cpu = self.device is None or self.device.type == "cpu"
-        # What step_mdp moves from "next" to the new root (see _next_root): the observation and
-        # done entries, nested ones ("state", named "scr") leaf by leaf.
-        observations = self.full_observation_spec
-        self._mdp_nested = tuple(
-            (key, tuple(spec.keys()))
-            for key, spec in observations.items()
-            if isinstance(spec, Composite)
-        )
-        self._mdp_nested_keys = tuple(key for key, _ in self._mdp_nested)
-        done_keys = tuple(self.full_done_spec.keys())
-        self._mdp_leaves = (
-            tuple(k for k in observations.keys() if k not in self._mdp_nested_keys) + done_keys
-        )
-        self._mdp_dropped = frozenset(
-            ("next", "_reset", "reward", *done_keys, *self._mdp_nested_keys)
-        )
 
     # --- TorchRL interface -----------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:
@@ -294,64 +279,6 @@ class TorcsEnv(EnvBase):
         rew = reward(speed, angle, values[protocol.F_TRACK_POS])
         return self._tensordict(obs.data, rew, terminated, truncated)
 
-    def _step_proc_data(self, next_tensordict_out: TensorDict) -> TensorDict:
-        # EnvBase's pass reshapes the reward to its spec and fills in missing done keys; _step's
-        # output already has the reward and all three done flags at their specs' shapes (a test
-        # checks that the pass changes nothing), so it only runs for its dtype checks.
-        if self.run_type_checks:
-            return super()._step_proc_data(next_tensordict_out)
-        return next_tensordict_out
-
-    @property
-    def _step_mdp(self):
-        return self._next_root
-
-    def _next_root(self, tensordict: TensorDict) -> TensorDict:
-        """TorchRL's step_mdp (``_StepMDP(env, exclude_action=False)``: the input's entries but
-        "next", reward and done flags, then the observations and done flags of "next"; nested
-        entries as fresh tensordicts) for this env's fixed keys, built in one pass with
-        ``_new_unsafe``: TorchRL's key-by-key version costs about as much as the TORCS round
-        trip's Python side. A test checks both give the same result; input of any other
-        structure (lazy stacks, tensorclasses) goes to TorchRL's."""
-        root = tensordict._tensordict if type(tensordict) is TensorDict else {}
-        nxt = root.get("next")
-        nested = self._mdp_nested
-        if type(nxt) is not TensorDict or any(
-            type(root.get(key, nxt)) is not TensorDict for key, _ in nested
-        ):
-            return super()._step_mdp(tensordict)
-        nxt = nxt._tensordict
-        entries = {}
-        for key, value in root.items():
-            if key in self._mdp_dropped:
-                continue
-            if type(value) is not torch.Tensor and is_tensor_collection(value):
-                value = value.copy()
-            entries[key] = value
-        for key in self._mdp_leaves:
-            if key in nxt:
-                entries[key] = nxt[key]
-        for key, leaves in nested:
-            source, kept = nxt.get(key), root.get(key)
-            if source is None:
-                if kept is not None:
-                    entries[key] = kept.copy()
-                continue
-            sub = dict(kept._tensordict) if kept is not None else {}
-            values = source._tensordict
-            for leaf in leaves:
-                if leaf in values:
-                    sub[leaf] = values[leaf]
-            entries[key] = TensorDict._new_unsafe(
-                sub, batch_size=source.batch_size, device=source.device
-            )
-        return TensorDict._new_unsafe(
-            entries,
-            batch_size=tensordict.batch_size,
-            device=tensordict.device,
-            names=tensordict._maybe_names(),
-        )
-
     @property
     def garbled_datagrams(self) -> int:
         """Datagrams the parser rejected (each logged as a warning)."""
@@ -376,7 +303,8 @@ class TorcsEnv(EnvBase):
     # Built with TensorDict._new_unsafe from views of the step's receive buffer: the public
     # constructor's checks, and a tensor per value, cost more than the whole TORCS round trip
     # (bench/torcs_throughput.py). The entries are exactly the specs' keys, dtypes and shapes
-    # (tests/envs/torcs/test_torcs_env.py checks that against EnvBase's own completion pass).
+    # (tests/envs/torcs/test_torcs_env.py checks that against EnvBase's own completion pass, which
+    # CompleteStepMixin skips).
     def _tensordict(
         self,
         data: bytearray,
