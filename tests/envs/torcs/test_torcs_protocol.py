@@ -162,3 +162,12 @@ def test_layout_rejects_impossible_counts():
         protocol.ObsLayout(0, 3)
     with pytest.raises(ValueError, match="n_lookahead"):
         protocol.ObsLayout(19, 99)
+
+
+@pytest.mark.parametrize("pixels", [0, 1, 2, 64])
+def test_client_slot_lies_past_any_datagram_the_client_receives(pixels):
+    layout = protocol.ObsLayout(LAYOUT.n_track, LAYOUT.n_lookahead, pixels)
+    # The link receives at most one byte more than the longest valid datagram.
+    assert layout.client_slot_offset >= layout.size + layout.image_bytes + 1
+    assert layout.client_slot_offset % 4 == 0 and layout.receive_bytes % 4 == 0
+    assert layout.receive_bytes - layout.client_slot_offset == protocol.CLIENT_SLOT_BYTES

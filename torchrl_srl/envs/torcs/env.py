@@ -58,6 +58,9 @@ from torchrl_srl.envs.torcs.paths import TorcsInstall, load_install
 SCR_KEY = "scr"
 #: What TorcsEnv writes into the receive buffer's client slot: reward, terminated, truncated, done.
 _SLOT = struct.Struct("<f???")
+#: One batch size object for every tensordict made (each object a step leaves alive is work for
+#: the garbage collector in a long rollout).
+_UNBATCHED = torch.Size([])
 
 
 class TorcsFaultError(RuntimeError):
@@ -319,7 +322,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         _, car, track_pos, angle, speed, distance, _, track, curvature, scr, _, rew_t, _ = floats
         flags = torch.frombuffer(data, dtype=torch.bool, count=3, offset=self._slot + 4)
         terminated_t, truncated_t, done_t = flags.split_with_sizes((1, 1, 1))
-        unscalar = torch.Size([])
+        unscalar = _UNBATCHED
         state = TensorDict._new_unsafe(
             {
                 "track_pos": track_pos,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import socket
+import struct
 import time
 
 from torchrl_srl.envs.torcs import protocol
@@ -47,7 +48,14 @@ class BridgeLink:
         self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus, layout.pixels)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
-        self.sock.settimeout(POLL_S)
+        # A blocking socket whose receives give up after POLL_S (SO_RCVTIMEO): with Python's own
+        # socket timeout every sendto and recvfrom would first poll() the socket, two more
+        # system calls per step.
+        seconds = int(POLL_S)
+        microseconds = round((POLL_S - seconds) * 1e6)
+        self.sock.setsockopt(
+            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("@ll", seconds, microseconds)
+        )
         self.bridge_env = {**bridge_env, "SRL_BRIDGE_ADDR": f"127.0.0.1:{self.port}"}
         self.peer: tuple[str, int] | None = None
         self.episode = 0
@@ -106,7 +114,7 @@ class BridgeLink:
             buffer = bytearray(layout.receive_bytes)
             try:
                 length, peer = sock.recvfrom_into(buffer, size)
-            except TimeoutError:
+            except BlockingIOError:  # POLL_S passed without a datagram
                 if step == 0:
                     self.torcs.press_start()  # GUI mode: walk the menus to the race
                 if not self.torcs.alive():
