@@ -1,7 +1,7 @@
 """Steps per second of one TorcsEnv in ``rollout`` against the raw bridge and TorchRL's own cost.
 
     PYTHONPATH=. python bench/torcs_throughput.py [--steps 5000] [--track g-track-1] [--pin-cpu 0]
-        [--gc-freeze]
+        [--gc-freeze] [--breakdown]
 
 Measured in one run, each the median of ``--repeats`` timings (interleaved):
 - ``torcs``: ``TorcsEnv.rollout`` with the scripted lane-keeping policy; time spent in resets is
@@ -16,6 +16,7 @@ and ``raw``, TORCS's (``/proc/<pid>/stat``), with the rate that CPU time alone a
 lockstep nothing overlaps, so on an idle machine the wall time per step approaches their sum
 (plus the loopback wake-ups), while on a loaded one the wall figures also hold other processes'
 time slices.
+``--breakdown`` adds where a step's wall time goes, part by part.
 Also: two TorcsEnv workers in a ``ParallelEnv`` and in a ``SerialEnv`` (total steps/s), and the
 time per reset (the next race in the same TORCS process, and a fresh TORCS launch).
 Last line: ``torcs=N raw=M noop_envbase=K`` (wall-clock steps/s).
@@ -123,6 +124,52 @@ class CallTimer:
             self.count += 1
 
 
+def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int, acts: CallTimer) -> None:
+    """Where a step's wall time goes: rollout's loop spelled out (policy, ``step``,
+    ``step_mdp``, ``maybe_reset``, then the final stack), each part's best and median over
+    ``repeats`` loops of ``steps`` steps; ``env._step`` split into the bridge round trip
+    (``link.act``, TORCS's simulation included) and its own work."""
+    clock = time.perf_counter
+    inner = env._step  # the CallTimer: its seconds are _step's
+
+    parts = {}
+    for _ in range(repeats):
+        td = env.reset()
+        inner.seconds = acts.seconds = 0.0
+        sums = dict.fromkeys(("policy", "step", "step_mdp", "maybe_reset"), 0.0)
+        kept = []
+        for _ in range(steps):
+            t0 = clock()
+            td.update(policy(td))
+            t1 = clock()
+            stepped = env.step(td)
+            t2 = clock()
+            td = env._step_mdp(stepped)
+            t3 = clock()
+            td = env.maybe_reset(td)
+            t4 = clock()
+            kept.append(stepped)
+            sums["policy"] += t1 - t0
+            sums["step"] += t2 - t1
+            sums["step_mdp"] += t3 - t2
+            sums["maybe_reset"] += t4 - t3
+        t5 = clock()
+        torch.stack(kept)
+        sums["stack"] = clock() - t5
+        sums["step"] -= inner.seconds  # EnvBase.step's own part
+        sums["_step own"] = inner.seconds - acts.seconds
+        sums["link.act"] = acts.seconds
+        for name, seconds in sums.items():
+            parts.setdefault(name, []).append(seconds / steps)
+    print(f"one step, best / median of {repeats} loops of {steps} steps (us):")
+    for name, times in parts.items():
+        label = {"step": "EnvBase.step around _step", "link.act": "link.act (TORCS included)"}
+        print(
+            f"  {label.get(name, name):27s} {min(times) * 1e6:6.1f} / "
+            f"{statistics.median(times) * 1e6:6.1f}"
+        )
+
+
 class GcTimer:
     """Adds up the wall seconds the cyclic garbage collector runs (``gc.callbacks``)."""
 
@@ -158,6 +205,11 @@ def main() -> None:
         help="gc.freeze() once set up: the cyclic garbage collector then no longer walks the "
         "~340k objects of the imports (torch, torchrl, ...) in its full collections, which a "
         "long rollout's per-step tensordicts trigger",
+    )
+    parser.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="also time each part of a step (30 loops of 400 steps, best and median)",
     )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -227,6 +279,9 @@ def main() -> None:
             f"{own:6.1f} us this process + {torcs_cpu:5.1f} us TORCS "
             f"(CPU-bound rate {1e6 / (own + torcs_cpu):6.0f}/s)"
         )
+
+    if args.breakdown:
+        step_breakdown(env, policy, 400, 30, acts)
 
     next_race_s = timed(env.reset, args.resets)
     env.close()
