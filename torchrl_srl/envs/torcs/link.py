@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import logging
 import socket
+import struct
 import time
-
-import torch
 
 from torchrl_srl.envs.torcs import protocol
 from torchrl_srl.envs.torcs.paths import TorcsInstall
@@ -49,15 +48,21 @@ class BridgeLink:
         self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus, layout.pixels)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
-        self.sock.settimeout(POLL_S)
+        # A blocking socket whose receives give up after POLL_S (SO_RCVTIMEO): with Python's own
+        # socket timeout every sendto and recvfrom would first poll() the socket, two more
+        # system calls per step.
+        seconds = int(POLL_S)
+        microseconds = round((POLL_S - seconds) * 1e6)
+        self.sock.setsockopt(
+            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("@ll", seconds, microseconds)
+        )
         self.bridge_env = {**bridge_env, "SRL_BRIDGE_ADDR": f"127.0.0.1:{self.port}"}
         self.peer: tuple[str, int] | None = None
         self.episode = 0
         self.step = 0  # the step of the last OBS received, the one the bridge waits on
         self.awaiting_reply = False  # the bridge blocks on our reply to OBS(episode, step)
         self.races_left = 0
-        self.last_values = None  # float32 payload of the last OBS
-        self.last_image = None  # its camera image (uint8, empty without a camera)
+        self.last_observation: protocol.Observation | None = None
         #: Datagrams the parser rejected, stale ones discarded, faults recovered from.
         self.garbled_datagrams = 0
         self.stale_datagrams = 0
@@ -106,10 +111,10 @@ class BridgeLink:
         size = layout.size + layout.image_bytes + 1
         while True:
             # A fresh buffer per datagram: the tensors handed out are views of it.
-            buffer = torch.empty(size, dtype=torch.uint8)
+            buffer = bytearray(layout.receive_bytes)
             try:
-                length, peer = sock.recvfrom_into(buffer.numpy())
-            except TimeoutError:
+                length, peer = sock.recvfrom_into(buffer, size)
+            except BlockingIOError:  # POLL_S passed without a datagram
                 if step == 0:
                     self.torcs.press_start()  # GUI mode: walk the menus to the race
                 if not self.torcs.alive():
@@ -142,8 +147,7 @@ class BridgeLink:
             self.peer = peer
             self.step = step
             self.awaiting_reply = True
-            self.last_values = message.values
-            self.last_image = message.image
+            self.last_observation = message
             return message
 
     def fault(self, reason: str) -> None:
