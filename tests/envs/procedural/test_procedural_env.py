@@ -224,3 +224,29 @@ def test_frame_skip_sets_the_control_period(stadium):
     env.place_cars(100.0, speed_mps=20.0)
     nxt = _act(env, ACCELERATE)
     assert nxt[DISTANCE_KEY].item() == pytest.approx(102.0, abs=0.1)  # 20 m/s for 0.1 s
+
+
+@pytest.mark.parametrize("pixels", [True, False])
+def test_maybe_reset_gives_what_torchrl_generic_reset_merge_gives(pixels):
+    # The env resets its finished cars itself (rendering only theirs); EnvBase.maybe_reset
+    # merges a reset output into the step output with torch.where. Same data, same next steps.
+    envs = [ProceduralRacingEnv("track2", batch_size=6, pixels=pixels) for _ in range(2)]
+    tds = []
+    for env in envs:
+        env.set_seed(3)
+        tds.append(env.reset())
+    actions = torch.tensor([5, 4, 5, 0, 1, 4])  # cars 0 and 2 brake: stopped after the grace
+    for step in range(80):
+        results = []
+        for env, td in zip(envs, tds, strict=True):
+            td.set("action", actions)
+            td = env.step(td)
+            td_ = env._step_mdp(td)
+            fast, generic = env.maybe_reset, super(ProceduralRacingEnv, env).maybe_reset
+            results.append((fast if env is envs[0] else generic)(td_))
+        fast, generic = results
+        assert set(fast.keys(True, True)) == set(generic.keys(True, True))
+        for key in generic.keys(True, True):
+            assert torch.equal(fast[key], generic[key]), (step, key)
+        tds = results
+    assert envs[0]._steps.max() > envs[0]._steps.min()  # some cars were reset, some not

@@ -5,16 +5,26 @@ A pinhole camera ``height_m`` above the road, looking along the car's heading, h
 
 - ground: each pixel row below the horizon is a line on the road plane at a known depth. The
   track coordinates (s, d) of that line are computed exactly (:meth:`Track.project`) at a few
-  control columns and interpolated across the row (a small matmul); each pixel's material then
-  follows from (s, d): road, centre marking (none / dashed / solid), edge lines, striped kerbs,
-  verge with mown stripes;
+  control columns and interpolated across the row (a small matmul); each pixel's colour is then
+  one lookup in a texture over (s, d): road, centre marking (none / dashed / solid), edge lines,
+  striped kerbs, verge with mown stripes;
 - sky: a vertical colour gradient and a skyline silhouette (mountains, city, forest, hills or
-  dunes) with one landmark, fixed to world bearings, so it turns with the car;
+  dunes) with one landmark, fixed to world bearings, so it turns with the car: one lookup per
+  column in a table of whole sky columns;
 - roadside objects: the nearest objects ahead are projected and drawn as two-coloured upright
   boxes (trunk and crown, post and panel), nearest in front.
 
 Parts of the circuit other than the stretch the car is on are not drawn (the ground is classified
 relative to the nearest stretch only). Output: uint8 (B, 3, size, size).
+
+How it is made fast (CPU now, the same code on CUDA): everything that depends only on the camera
+and the track (row depths, control-column offsets, the ground texture tiled along the track, the
+sky columns) is computed once; a frame is a few passes over its pixels, in float32 on colours
+packed as exact integers r + 256 g + 65536 b, laid out (rows, cars, columns) so that the sky and
+the ground are each written by one gather straight into their block of rows. On CPU,
+``torch.where``, comparisons and mixed-dtype arithmetic cost 5-50x a same-dtype multiply-add per
+element, so the code uses none of them per pixel. Each car's frame depends only on its own pose:
+rendering a subset of the cars gives exactly their frames from a full batch.
 """
 
 from __future__ import annotations
@@ -34,6 +44,11 @@ _SKY_BINS = 1440  # skyline resolution: 0.25 degree
 _TEX_S_M = 0.1  # ground texture resolution along the track
 _TEX_D_M = 0.05  # ground texture resolution across the track
 _OBJ_MIN_DEPTH_M = 4.0  # nearer objects are not drawn (keeps them in a band of rows)
+# The ground texture is tiled along the track to cover points from _BEHIND_M behind the car's
+# own distance s to _AHEAD_M ahead of it (farther points, far off the road at the sides of
+# turns, take the texture's last row): no per-pixel modulo.
+_BEHIND_M = 60.0
+_AHEAD_M = 300.0
 (
     _ROAD,
     _CENTRE,
@@ -75,15 +90,18 @@ class Camera:
         dev = track.device
         theme = track.theme
         self.focal_px = (size / 2) / math.tan(math.radians(fov_deg) / 2)
-        # Ground rows: depth per row; control columns: lateral offset per (row, control).
+        # Ground rows (R of them) at their depths, control columns at their lateral offsets,
+        # shaped (R, 1, C) to broadcast over the cars in dim 1.
         rows = torch.arange(self.horizon_row, size, dtype=torch.float64) + 0.5 - self.horizon_row
         depth = self.focal_px * height_m / rows  # (R,)
         ctrl_x = torch.linspace(-size / 2, size / 2, control_columns, dtype=torch.float64)
         lateral = -ctrl_x.view(1, -1) * depth.view(-1, 1) / self.focal_px  # (R, C), + left
-        self._depth = depth.view(-1, 1).expand_as(lateral).to(dev, torch.float32)
-        self._lateral = lateral.to(dev, torch.float32)
+        self._depth = depth.view(-1, 1, 1).to(dev, torch.float32)
+        self._lateral = lateral.unsqueeze(1).to(dev, torch.float32)
         # Centre-line samples from the car to each row: the projection's starting guess.
-        self._depth_steps = torch.round(depth / track.spacing_m).view(-1, 1).to(dev, torch.float32)
+        self._depth_steps = (
+            torch.round(depth / track.spacing_m).view(-1, 1, 1).to(dev, torch.float32)
+        )
         # Linear interpolation from control columns to pixel columns, as a (C, W) matrix.
         cols = (torch.arange(size, dtype=torch.float64) + 0.5) / size * (control_columns - 1)
         lo = cols.floor().long().clamp(max=control_columns - 2)
@@ -98,18 +116,19 @@ class Camera:
         col_px = torch.arange(size, dtype=torch.float64) + 0.5 - size / 2
         self._col_px = col_px.to(dev, torch.float32)
         self._col_bearing = (-torch.atan(col_px / self.focal_px)).to(dev, torch.float64)
-        # Objects closer than _OBJ_MIN_DEPTH_M are not drawn, so none reaches below this row.
+        # Objects closer than _OBJ_MIN_DEPTH_M are not drawn, so none reaches below this band of
+        # rows; row numbers + 1, shaped (band, 1, 1).
         band = min(size, math.ceil(self.horizon_row + self.focal_px * height_m / _OBJ_MIN_DEPTH_M))
-        row_px = torch.arange(band, dtype=torch.float32, device=dev) + 0.5
-        self._row_px = row_px.view(-1, 1)
+        self._band_rows = torch.arange(1, band + 1, dtype=torch.float32, device=dev).view(-1, 1, 1)
+        self._work_cache: dict[tuple[int, torch.device], dict[str, torch.Tensor]] = {}
 
     # Precomputation -------------------------------------------------------------------------------
     def _build_ground_texture(self, theme: Theme) -> None:
-        """Material of the road plane as a texture over (s within one pattern period, |d|).
+        """Material of the road plane as a texture over (s, |d|).
 
-        One lookup per pixel replaces a chain of comparisons: rows are 0.1 m of s over the
-        common period of the theme's dashes, kerbs and verge stripes, columns 5 cm of |d| out to
-        the kerb's outer edge (the last column is the verge).
+        Rows are 0.1 m of s over the common period of the theme's dashes, kerbs and verge
+        stripes, repeated to cover the stretch a frame sees (see _BEHIND_M); columns 5 cm of |d|
+        out to the kerb's outer edge (the last column is the verge).
         """
         hw = self.track.half_width_m
         periods = [theme.dash_period_m, 2 * theme.kerb_length_m]
@@ -130,9 +149,11 @@ class Camera:
         material = np.where(d >= hw, np.where(kerb_b, _KERB_B, _KERB_A), material)
         verge_b = np.floor(s / theme.verge_stripe_m) % 2 == 1 if theme.verge_stripe_m > 0 else False
         material[:, -1:] = np.where(verge_b, _VERGE_B, _VERGE_A)
-        self._texture_material = material.reshape(-1)  # packed into colours in _build_sky
+        tiled_rows = n_s + math.ceil((_BEHIND_M + _AHEAD_M) / _TEX_S_M)
+        tiles = -(-tiled_rows // n_s)
+        self._texture_material = np.tile(material, (tiles, 1))[:tiled_rows].reshape(-1)
         self._tex_cols = n_d
-        self._tex_rows = n_s
+        self._tex_rows = tiled_rows
 
     def _build_sky(self, theme: Theme) -> None:
         dev = self.track.device
@@ -146,14 +167,11 @@ class Camera:
             landmark, np.maximum(height_deg, theme.landmark_height_deg), height_deg
         )
         material = np.where(landmark, _LANDMARK, material)
-        rows_up = self.focal_px * np.tan(np.radians(height_deg))
-        self._sky_height = torch.tensor(rows_up, dtype=torch.float32, device=dev)
-        sky_material = material
+        rows_up = self.focal_px * np.tan(np.radians(height_deg))  # (bins,) skyline height
         # Sky gradient: one palette slot per sky row.
         sky_rows = self.horizon_row
         t = np.linspace(0.0, 1.0, sky_rows)[:, None]
         gradient = (1 - t) * np.array(theme.sky_top) + t * np.array(theme.sky_horizon)
-        sky_row_material = np.arange(sky_rows)[:, None] + _SKY0
         base = [
             theme.road,
             theme.centre_marking,
@@ -170,16 +188,18 @@ class Camera:
         palette = np.concatenate([np.array(base, dtype=np.float64), gradient]).round()
         self.palette = torch.tensor(palette, dtype=torch.uint8, device=dev)  # (M, 3)
         # Each colour as one exact float32 integer r + 256 g + 65536 b (< 2^24): layers blend
-        # with 0/1 steps in float arithmetic, and the bytes of the int32 image are R, G, B, 0
-        # (little-endian, checked in __init__), so no palette lookup is needed at the end.
+        # with 0/1 weights in float arithmetic, and the low byte of the integer is red (the
+        # channels are read out with shifts at the end).
         packed = palette @ np.array([1.0, 256.0, 65536.0])
         as_tensor = partial(torch.tensor, dtype=torch.float32, device=dev)
         self._texture = as_tensor(packed[self._texture_material])
-        self._sky_colour = as_tensor(packed[sky_material])
-        self._sky_row_colour = as_tensor(packed[sky_row_material])
+        # Whole sky columns, one per skyline bin: (sky rows, bins). A row is skyline where the
+        # skyline rises above the row's centre, sky gradient elsewhere.
+        row_up = sky_rows - (np.arange(sky_rows) + 0.5)
+        above = rows_up[None, :] > row_up[:, None]
+        sky_slot = np.where(above, material[None, :], (np.arange(sky_rows) + _SKY0)[:, None])
+        self._sky_columns = as_tensor(packed[sky_slot])
         self._obj_low, self._obj_high = float(packed[_OBJ_LOW]), float(packed[_OBJ_HIGH])
-        rows_up = self.horizon_row - (torch.arange(sky_rows, device=dev, dtype=torch.float32) + 0.5)
-        self._row_up = rows_up.view(-1, 1)
 
     def _build_objects(self, theme: Theme, view_distance_m: float) -> None:
         track = self.track
@@ -204,51 +224,78 @@ class Camera:
         self, x: torch.Tensor, y: torch.Tensor, heading: torch.Tensor, index: torch.Tensor
     ) -> torch.Tensor:
         """uint8 images (B, 3, size, size) of cars at (x, y, heading), nearest centre-line sample
-        ``index``.
-
-        Written with arithmetic only: on CPU, ``torch.where`` and comparisons cost 5-50x a
-        multiply-add per element, so steps are ``clamp(sign(a - b), 0)`` and layers are blended
-        as ``base + step * (top - base)`` on colours packed into exact float32 integers.
-        """
+        ``index``."""
+        n, h0 = x.shape[0], self.horizon_row
+        work = self._work(n, x.device)
         cos_h, sin_h = torch.cos(heading), torch.sin(heading)
-        sky = self._sky(heading)
-        ground = self._ground(x, y, cos_h, sin_h, index)
-        colour = self._objects(torch.cat([sky, ground], dim=1), x, y, cos_h, sin_h, index)
-        rgb0 = colour.int().view(torch.uint8).view(*colour.shape, 4)
-        return rgb0[..., :3].permute(0, 3, 1, 2).contiguous()
+        # Packed colours, (rows, cars, columns): sky rows, then ground rows, each one block.
+        colour = work["colour"]
+        self._sky(heading, out=colour[:h0].view(h0, -1))
+        self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
+        self._objects(colour[: self._band_rows.shape[0]], x, y, cos_h, sin_h, index, work)
+        packed = work["packed"].copy_(colour).transpose(0, 1)
+        image = torch.empty(n, 3, self.size, self.size, dtype=torch.uint8, device=x.device)
+        for channel in range(3):  # into uint8 keeps the low byte
+            torch.bitwise_right_shift(packed, 8 * channel, out=image[:, channel])
+        return image
 
-    def _ground(self, x, y, cos_h, sin_h, index) -> torch.Tensor:
-        f32 = torch.float32
-        cos_h, sin_h = cos_h.to(f32).view(-1, 1, 1), sin_h.to(f32).view(-1, 1, 1)
-        x32, y32 = x.to(f32).view(-1, 1, 1), y.to(f32).view(-1, 1, 1)
-        px = x32 + self._depth * cos_h - self._lateral * sin_h
-        py = y32 + self._depth * sin_h + self._lateral * cos_h
-        hint = index.view(-1, 1, 1)
-        _, s_pt, d_pt, _ = self.track.project(
-            px, py, hint, self._depth_steps, iterations=1, with_index=False
-        )
-        # One 2-D matmul (a batched one over (B, R) would be many tiny products).
-        controls = torch.stack([s_pt, d_pt])  # (2, B, R, C)
-        s_pix, d_pix = (controls.view(-1, controls.shape[-1]) @ self._interp).view(
-            2, *s_pt.shape[:-1], -1
-        )
-        phase = s_pix * (1.0 / self._period_m)
-        row = (phase - torch.floor(phase)).mul_(self._tex_rows).floor_()
-        row = row.clamp_(max=self._tex_rows - 1)  # phase may round up to exactly 1
-        col = d_pix.abs().mul_(1.0 / _TEX_D_M).clamp_(max=self._tex_cols - 1).floor_()
-        texel = row.mul_(self._tex_cols).add_(col).int()
-        return self._texture.index_select(0, texel.view(-1)).view(texel.shape)
+    def _work(self, n: int, device: torch.device) -> dict[str, torch.Tensor]:
+        """Scratch tensors for ``n`` cars, kept between frames.
 
-    def _sky(self, heading) -> torch.Tensor:
+        Frame-sized temporaries are hundreds of kB to MBs; allocated afresh each frame they
+        cost more in page faults than the arithmetic that fills them.
+        """
+        key = (n, device)
+        work = self._work_cache.get(key)
+        if work is None:
+            size, rows, band = self.size, self.size - self.horizon_row, self._band_rows.shape[0]
+            f32 = torch.float32
+            work = {
+                "colour": torch.empty(size, n, size, dtype=f32, device=device),
+                "packed": torch.empty(size, n, size, dtype=torch.int32, device=device),
+                "ground": torch.empty(2, rows * n * size, dtype=f32, device=device),
+                "texel": torch.empty(rows * n * size, dtype=torch.int32, device=device),
+                "below": torch.empty(3, band, n, size, dtype=f32, device=device),
+            }
+            if len(self._work_cache) >= 4:  # e.g. the env's batch and a few reset subsets
+                self._work_cache.pop(next(iter(self._work_cache)))
+            self._work_cache[key] = work
+        return work
+
+    def _sky(self, heading: torch.Tensor, out: torch.Tensor) -> None:
         bearing = heading.view(-1, 1) + self._col_bearing  # (B, W)
         bins = torch.floor(torch.remainder(bearing, 2 * math.pi) * (_SKY_BINS / (2 * math.pi)))
-        bins = bins.long().clamp_(max=_SKY_BINS - 1)
-        height = self._sky_height[bins].unsqueeze(1)  # (B, 1, W) rows above the horizon
-        skyline = self._sky_colour[bins].unsqueeze(1)
-        above = torch.sign(height - self._row_up).clamp_(min=0.0)  # (B, rows, W)
-        return torch.addcmul(self._sky_row_colour, above, skyline - self._sky_row_colour)
+        bins = bins.int().clamp_(max=_SKY_BINS - 1)
+        torch.index_select(self._sky_columns, 1, bins.view(-1), out=out)
 
-    def _objects(self, colour, x, y, cos_h, sin_h, index) -> torch.Tensor:
+    def _ground(self, x, y, cos_h, sin_h, index, work, out: torch.Tensor) -> None:
+        f32 = torch.float32
+        cos_h, sin_h = cos_h.to(f32).view(1, -1, 1), sin_h.to(f32).view(1, -1, 1)
+        x32, y32 = x.to(f32).view(1, -1, 1), y.to(f32).view(1, -1, 1)
+        px = x32 + self._depth * cos_h - self._lateral * sin_h  # (R, B, C)
+        py = y32 + self._depth * sin_h + self._lateral * cos_h
+        _, s_pt, d_pt, _ = self.track.project(
+            px, py, index.view(1, -1, 1), self._depth_steps, iterations=1, with_index=False
+        )
+        # Texture coordinates at the control columns: rows from a whole number of pattern
+        # periods behind the car, so that the tiled texture needs no modulo.
+        car_s = index.to(torch.float64) * self.track.spacing_m - _BEHIND_M
+        base = (torch.floor(car_s / self._period_m) * self._period_m).to(f32).view(1, -1, 1)
+        controls = torch.stack([s_pt.sub_(base), d_pt])  # (2, R, B, C), metres
+        controls[0].mul_(1.0 / _TEX_S_M)
+        controls[1].mul_(1.0 / _TEX_D_M)
+        # One 2-D matmul (a batched one over (R, B) would be many tiny products).
+        ground = work["ground"]
+        torch.mm(
+            controls.view(-1, controls.shape[-1]), self._interp, out=ground.view(-1, self.size)
+        )
+        rows, cols = ground.unbind(0)
+        rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
+        texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
+        torch.index_select(self._texture, 0, work["texel"].copy_(texel), out=out)
+
+    def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
+        """Draws the nearest roadside objects over ``band`` (rows, B, W), the top rows."""
         ids = self._obj_first[index].unsqueeze(-1) + self._obj_offsets  # (B, K), padded table
         xy = self._obj_xy.index_select(0, ids.view(-1)).view(*ids.shape, 2)
         rx, ry = xy[..., 0] - x.unsqueeze(-1), xy[..., 1] - y.unsqueeze(-1)
@@ -268,23 +315,23 @@ class Camera:
         inv = inv_depth.gather(1, near.indices)
         # Push the span of uncovered columns off the image.
         missing = torch.sign(near.values - 1e8).clamp_(min=0.0) * 1e6
-        # Row bounds of each column's object.
-        top = (self.horizon_row - self._obj_top * inv + missing).unsqueeze(1)
-        split = (self.horizon_row - self._obj_split * inv + missing).unsqueeze(1)
-        bottom = (self.horizon_row + self.height_m * inv + missing).unsqueeze(1)
-        rows = self._row_px  # (band, 1): objects never reach below the band
-        band = colour[:, : rows.shape[0]]
-        below_top = torch.sign(rows - top).clamp_(min=0.0)
-        below_split = torch.sign(rows - split).clamp_(min=0.0)
-        below_bottom = torch.sign(rows - bottom).clamp_(min=0.0)
-        # Above top: unchanged; top..split: upper part; split..bottom: lower part; below: unchanged.
-        # In place on the band (a view of colour), so both differences are taken first.
-        to_high = self._obj_high - band
-        from_low = (self._obj_high - self._obj_low) - to_high  # = band - low
-        band.addcmul_(below_top, to_high)
-        band.add_(below_split, alpha=self._obj_low - self._obj_high)
-        band.addcmul_(below_bottom, from_low)
-        return colour
+        # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
+        # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
+        bounds = torch.stack(
+            [
+                self.horizon_row - self._obj_top * inv,
+                self.horizon_row - self._obj_split * inv,
+                self.horizon_row + self.height_m * inv,
+            ]
+        ).add_(missing - 0.5)
+        first = bounds.floor_().add_(1.0).unsqueeze(1)  # (3, 1, B, W)
+        below = torch.sub(self._band_rows, first, out=work["below"]).clamp_(0.0, 1.0)
+        below_top, below_split, below_bottom = below.unbind(0)
+        # Upper part between top and split, lower part between split and bottom.
+        upper = below_top.sub_(below_split)
+        lower = below_split.sub_(below_bottom)
+        band.lerp_(band.new_tensor(self._obj_high), upper)
+        band.lerp_(band.new_tensor(self._obj_low), lower)
 
 
 def _common_period(periods: list[float]) -> float:

@@ -85,6 +85,10 @@ class CarState:
             )
         )
 
+    def select(self, ids: torch.Tensor) -> CarState:
+        """The cars ``ids`` (int64 indices)."""
+        return CarState(*(t.index_select(0, ids) for t in self.tensors()))
+
     def tensors(self) -> tuple[torch.Tensor, ...]:
         return (self.x, self.y, self.heading, self.speed_mps, self.yaw_rate, self.wheel_spin_radps)
 

@@ -12,18 +12,23 @@ import math
 from collections.abc import Sequence
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import NestedKey, TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
 from torchrl_srl.envs.actions import decode_action, validate_action
 from torchrl_srl.envs.constants import (
+    ANGLE_KEY,
     CAR_KEY,
+    CURVATURE_KEY,
     CURVATURE_LOOKAHEAD_M,
     DEFAULT_FRAME_SKIP,
+    DISTANCE_KEY,
     PIXELS_KEY,
     ROBOT_PERIOD_S,
+    SPEED_KEY,
     STATE_KEY,
     TRACK_KEY,
+    TRACK_POS_KEY,
 )
 from torchrl_srl.envs.procedural import dynamics
 from torchrl_srl.envs.procedural.camera import Camera
@@ -129,7 +134,10 @@ class ProceduralRacingEnv(EnvBase):
         self._steps = torch.zeros(n, dtype=torch.long, device=dev)
         self._on_road = torch.ones(n, dtype=torch.bool, device=dev)
         self._angle = zeros.clone()
+        # The last observation returned, by flat key: a partial reset's other cars.
+        self._last_obs: dict[NestedKey, torch.Tensor] | None = None
         self.observation_spec = make_observation_spec(batch, pixels=self.pixels, device=dev)
+        self._observation_keys = tuple(self.observation_spec.keys(True, True))
         self.action_spec = make_action_spec(batch, device=dev)
         self.reward_spec = make_reward_spec(batch, device=dev)
         self.done_spec = make_done_spec(batch, device=dev)
@@ -144,23 +152,48 @@ class ProceduralRacingEnv(EnvBase):
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self._n)
-        n, dev, g = self._n, self.device, self._generator
-        length = self.track.length_m
-        draws = torch.rand(3, n, generator=g, device=dev, dtype=torch.float64)
-        s = (
-            draws[0] * length
-            if self.random_start
-            else torch.zeros(n, dtype=torch.float64, device=dev)
-        )
-        noise = 1.0 if self.start_noise else 0.0
-        track_pos = noise * 0.1 * (2 * draws[1] - 1)
-        angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
-        self._place(s, track_pos, angle, torch.zeros_like(s), mask)
-        previous = None
-        if mask is not None and self.camera is not None and PIXELS_KEY in tensordict.keys():
-            # A partial reset (TorchRL keeps the other cars' entries): render only new starts.
-            previous = (mask, tensordict.get(PIXELS_KEY))
-        return self._observe(with_reward=False, previous_pixels=previous)
+            if mask.all():
+                mask = None  # the same draws and placement as a full reset
+        self._start_episodes(mask)
+        if mask is None or self._last_obs is None:
+            return self._observe(with_reward=False)
+        # A partial reset observes only the new starts; TorchRL keeps the other cars' entries
+        # (given here as last returned, for a reset input that does not carry them).
+        ids = mask.nonzero().squeeze(-1)
+        new = self._observe_cars(ids)
+        obs = {key: self._last_obs[key].index_copy(0, ids, new[key]) for key in new}
+        self._last_obs = obs
+        return self._tensordict(obs)
+
+    def maybe_reset(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Resets the cars that are done, as :meth:`EnvBase.maybe_reset`, for this env's own
+        step output.
+
+        The result is the same (pinned by a test): the reset cars get their first observation
+        and done flags False, every other entry of theirs (e.g. the last action) is zeroed, the
+        other cars keep theirs. But EnvBase observes all cars again and merges that into the
+        input with ``torch.where`` over every entry, pixels included (most of a step's time at
+        B=64); here only the reset cars are observed and their rows written.
+        """
+        done = tensordict.get("done", None)
+        if done is None or not set(self._observation_keys) <= set(tensordict.keys(True, True)):
+            return super().maybe_reset(tensordict)
+        mask = done.reshape(self._n)
+        if not mask.any():
+            return tensordict
+        self._start_episodes(mask)
+        ids = mask.nonzero().squeeze(-1)
+        new = self._observe_cars(ids)
+        obs = {}
+        for key in tensordict.keys(True, True):
+            value = tensordict.get(key)
+            if key in new:
+                value = obs[key] = value.index_copy(0, ids, new[key])
+            else:  # done flags and anything else, zeroed as EnvBase's merge pads them
+                value = value.index_fill(0, ids, 0)
+            tensordict.set(key, value)
+        self._last_obs = obs
+        return tensordict
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = validate_action(tensordict.get("action"), self.batch_size)
@@ -185,6 +218,16 @@ class ProceduralRacingEnv(EnvBase):
         out.set("truncated", truncated.unsqueeze(-1))
         out.set("done", (terminated | truncated).unsqueeze(-1))
         return out
+
+    def _start_episodes(self, mask: torch.Tensor | None) -> None:
+        """New episodes for the cars in ``mask`` (B,) bool (all when None), from the env's seed."""
+        n, dev, g = self._n, self.device, self._generator
+        draws = torch.rand(3, n, generator=g, device=dev, dtype=torch.float64)
+        s = draws[0] * self.track.length_m if self.random_start else torch.zeros_like(draws[0])
+        noise = 1.0 if self.start_noise else 0.0
+        track_pos = noise * 0.1 * (2 * draws[1] - 1)
+        angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
+        self._place(s, track_pos, angle, torch.zeros_like(s), mask)
 
     # Placing cars (tests, probes, data generation) -----------------------------------------------
     def place_cars(
@@ -233,11 +276,8 @@ class ProceduralRacingEnv(EnvBase):
             self._steps = torch.where(mask, 0, self._steps)
 
     # Observation ----------------------------------------------------------------------------------
-    def _observe(
-        self,
-        with_reward: bool,
-        previous_pixels: tuple[torch.Tensor, torch.Tensor] | None = None,
-    ) -> TensorDictBase:
+    def _observe(self, with_reward: bool) -> TensorDictBase:
+        """Every car's observation (and the reward, after a step) as the env's output."""
         car, track = self._car, self.track
         index, s, d, track_heading = track.project(car.x, car.y, self._index)
         s = torch.remainder(s, track.length_m)
@@ -248,38 +288,59 @@ class ProceduralRacingEnv(EnvBase):
             x, y, _ = track.pose_at(s, d)
             stopped = CarState.at_rest(x, y, car.heading, torch.zeros_like(x), self.car_params)
             car = self._car = car.where(crashed, stopped)
-        self._index, self._s = index, s
         track_pos = d / track.half_width_m
-        self._on_road = track_pos.abs() <= 1.0
         angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
-        self._angle = angle
+        self._index, self._s, self._angle = index, s, angle
+        self._on_road = track_pos.abs() <= 1.0
+        obs = self._last_obs = self._sensors(car, index, s, track_pos, angle, self._on_road)
+        if not with_reward:
+            return self._tensordict(obs)
         f32 = torch.float32
+        return self._tensordict(
+            obs, reward=reward(car.speed_mps, angle, track_pos).to(f32).unsqueeze(-1)
+        )
+
+    def _observe_cars(self, ids: torch.Tensor) -> dict[NestedKey, torch.Tensor]:
+        """The observation of the cars ``ids`` only, just placed on the road (no barrier check),
+        updating their track coordinates."""
+        car, track = self._car.select(ids), self.track
+        index, s, d, track_heading = track.project(car.x, car.y, self._index[ids])
+        s = torch.remainder(s, track.length_m)
+        track_pos = d / track.half_width_m
+        angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
+        on_road = track_pos.abs() <= 1.0
+        self._index = self._index.index_copy(0, ids, index)
+        self._s = self._s.index_copy(0, ids, s)
+        self._angle = self._angle.index_copy(0, ids, angle)
+        self._on_road = self._on_road.index_copy(0, ids, on_road)
+        return self._sensors(car, index, s, track_pos, angle, on_road)
+
+    def _sensors(self, car, index, s, track_pos, angle, on_road) -> dict[NestedKey, torch.Tensor]:
+        """Observation entries (flat keys) of the cars in ``car`` from their track coordinates."""
+        f32 = torch.float32
+        track = self.track
         curvature = track.centre[
             (index.unsqueeze(-1) + self._lookahead_steps) % track.centre.shape[0], 4
         ]
-        state = {
-            "track_pos": track_pos.to(f32).unsqueeze(-1),
-            "angle": angle.to(f32).unsqueeze(-1),
-            "speed_mps": car.speed_mps.to(f32).unsqueeze(-1),
-            "distance_m": s.to(f32).unsqueeze(-1),
-            "curvature_ahead": curvature.to(f32),
-        }
-        out = {
-            TRACK_KEY: self.range_finders(car.x, car.y, car.heading, index, self._on_road).to(f32),
+        obs = {
+            TRACK_KEY: self.range_finders(car.x, car.y, car.heading, index, on_road).to(f32),
             CAR_KEY: torch.cat([car.speed_mps.unsqueeze(-1), car.wheel_spin_radps], -1).to(f32),
-            STATE_KEY: state,
+            TRACK_POS_KEY: track_pos.to(f32).unsqueeze(-1),
+            ANGLE_KEY: angle.to(f32).unsqueeze(-1),
+            SPEED_KEY: car.speed_mps.to(f32).unsqueeze(-1),
+            DISTANCE_KEY: s.to(f32).unsqueeze(-1),
+            CURVATURE_KEY: curvature.to(f32),
         }
-        if self.camera is not None and previous_pixels is None:
-            out[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
-        elif self.camera is not None:
-            mask, previous = previous_pixels
-            ids = mask.nonzero().squeeze(-1)
-            pixels = previous.clone()
-            pixels[ids] = self.camera.render(car.x[ids], car.y[ids], car.heading[ids], index[ids])
-            out[PIXELS_KEY] = pixels
-        if with_reward:
-            out["reward"] = reward(car.speed_mps, angle, track_pos).to(f32).unsqueeze(-1)
-        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+        if self.camera is not None:
+            obs[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
+        return obs
+
+    def _tensordict(self, obs: dict[NestedKey, torch.Tensor], **extra) -> TensorDictBase:
+        state = {key[1]: value for key, value in obs.items() if isinstance(key, tuple)}
+        out = {key: value for key, value in obs.items() if not isinstance(key, tuple)}
+        return TensorDict(
+            {**out, STATE_KEY: state, **extra}, batch_size=self.batch_size, device=self.device
+        )
 
 
 def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
