@@ -234,10 +234,11 @@ class Camera:
         self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
         self._objects(colour[: self._band_rows.shape[0]], x, y, cos_h, sin_h, index, work)
         packed = work["packed"].copy_(colour).transpose(0, 1)
-        image = torch.empty(n, 3, self.size, self.size, dtype=torch.uint8, device=x.device)
+        image = work["image"]
         for channel in range(3):  # into uint8 keeps the low byte
             torch.bitwise_right_shift(packed, 8 * channel, out=image[:, channel])
-        return image
+        # A copy: written into a fresh tensor, the strided shifts run several times slower.
+        return image.clone()
 
     def _work(self, n: int, device: torch.device) -> dict[str, torch.Tensor]:
         """Scratch tensors for ``n`` cars, kept between frames.
@@ -253,6 +254,7 @@ class Camera:
             work = {
                 "colour": torch.empty(size, n, size, dtype=f32, device=device),
                 "packed": torch.empty(size, n, size, dtype=torch.int32, device=device),
+                "image": torch.empty(n, 3, size, size, dtype=torch.uint8, device=device),
                 "ground": torch.empty(2, rows * n * size, dtype=f32, device=device),
                 "texel": torch.empty(rows * n * size, dtype=torch.int32, device=device),
                 "below": torch.empty(3, band, n, size, dtype=f32, device=device),
