@@ -76,7 +76,13 @@ def procedural_rate(batch: int, pixels: bool, timing: Timing) -> float:
 
 
 def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
-    """Milliseconds per env step at ``batch`` cars with pixels, by part."""
+    """Milliseconds per env step at ``batch`` cars with pixels, by part.
+
+    The parts of ``env.step`` are timed alone (best of ``timing``) at the state of cars that
+    have driven a while; a loop of ``step_and_maybe_reset`` as in :func:`procedural_rate` then
+    splits the whole step into ``env.step``, TorchRL's ``step_mdp`` and the reset of the
+    finished cars (averaged over all steps, most of which reset no car).
+    """
     env = ProceduralRacingEnv("track1", batch_size=batch, pixels=True)
     td = env.reset()
     td.set("action", torch.full((batch,), 4))
@@ -91,11 +97,36 @@ def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
         "projection onto the track": lambda: track.project(car.x, car.y, env._index),
         "range finders": lambda: env.range_finders(car.x, car.y, car.heading, index, on_road),
         "camera": lambda: env.camera.render(car.x, car.y, car.heading, index),
-        "whole env.step": lambda: env.step(td),
+        "whole env.step": lambda: env.step(td.clone(False)),
     }
     times = [(name, 1e3 / best_rate(fn, 1, timing)) for name, fn in parts.items()]
     accounted = sum(t for name, t in times[:-1])
     times.insert(-1, ("rest (reward, rules, TensorDict, EnvBase)", times[-1][1] - accounted))
+
+    env.set_seed(0)
+    generator = torch.Generator().manual_seed(0)
+    actions = torch.randint(0, 6, (256, batch), generator=generator)
+    clock = CLOCKS[timing.clock]
+    spent = {"env.step": 0.0, "step_mdp": 0.0, "reset of finished cars": 0.0}
+    td, steps, resets = env.reset(), 0, 0
+    start = clock()
+    while clock() - start < timing.seconds * timing.repeats or steps < 50:
+        td.set("action", actions[steps % len(actions)])
+        t0 = clock()
+        td = env.step(td)
+        t1 = clock()
+        td = env._step_mdp(td)
+        t2 = clock()
+        resets += int(td["done"].sum())
+        td = env.maybe_reset(td)
+        t3 = clock()
+        spent["env.step"] += t1 - t0
+        spent["step_mdp"] += t2 - t1
+        spent["reset of finished cars"] += t3 - t2
+        steps += 1
+    times.append(("-- in a step_and_maybe_reset loop:", float("nan")))
+    times += [(f"  {name}", 1e3 * t / steps) for name, t in spent.items()]
+    times.append((f"  (cars reset per step: {resets / steps:.2f})", float("nan")))
     return times
 
 
@@ -181,7 +212,7 @@ def main() -> None:
 
     print("\nWhere one env step goes (B=64, pixels), ms:")
     for name, ms in breakdown(64, Timing(args.seconds / 3, args.repeats, args.clock)):
-        print(f"  {name:<42} {ms:7.3f}")
+        print(f"  {name:<42} {ms:7.3f}" if ms == ms else f"  {name}")
 
     reason = ensure_box2d(args.install)
     if reason is not None:
