@@ -56,3 +56,20 @@ def test_frames_differ_between_tracks_and_along_a_track():
     assert not torch.equal(a[0], a[1])  # a different place on the same track
     # Another track's theme changes most of the image.
     assert (a[0] != b[0]).any(0).float().mean().item() > 0.5
+
+
+def test_a_car_frame_does_not_depend_on_the_other_cars_rendered_with_it():
+    # Partial resets render only the reset cars: their frames must be those of a full batch.
+    env = ProceduralRacingEnv("track3", batch_size=5, pixels=True)
+    obs = env.place_cars(
+        torch.tensor([10.0, 300.0, 700.0, 1200.0, 1500.0], dtype=torch.float64),
+        track_pos=torch.tensor([0.0, 0.5, -0.8, 1.3, 0.2], dtype=torch.float64),
+        angle=torch.tensor([0.0, 0.3, -0.2, 0.1, 1.0], dtype=torch.float64),
+    )
+    car, index = env._car, env._index
+    for ids in (torch.tensor([3]), torch.tensor([0, 4]), torch.tensor([4, 1, 2])):
+        frames = env.camera.render(car.x[ids], car.y[ids], car.heading[ids], index[ids])
+        assert torch.equal(frames, obs["pixels"][ids])
+    # Kept scratch space does not carry over between batch sizes.
+    again = env.camera.render(car.x, car.y, car.heading, index)
+    assert torch.equal(again, obs["pixels"])

@@ -74,7 +74,7 @@ class Camera:
         fov_deg: float = 100.0,
         height_m: float = 2.0,
         horizon_row: int | None = None,
-        control_columns: int = 9,
+        control_columns: int = 5,
         view_distance_m: float = 90.0,
     ) -> None:
         if sys.byteorder != "little":
