@@ -117,9 +117,15 @@ class Camera:
         self._col_px = col_px.to(dev, torch.float32)
         self._col_bearing = (-torch.atan(col_px / self.focal_px)).to(dev, torch.float64)
         # Objects closer than _OBJ_MIN_DEPTH_M are not drawn, so none reaches below this band of
-        # rows; row numbers + 1, shaped (band, 1, 1).
-        band = min(size, math.ceil(self.horizon_row + self.focal_px * height_m / _OBJ_MIN_DEPTH_M))
-        self._band_rows = torch.arange(1, band + 1, dtype=torch.float32, device=dev).view(-1, 1, 1)
+        # rows, nor above it: their tops are highest at the nearest depth (at the farthest for
+        # objects lower than the camera). Row numbers + 1, shaped (band, 1, 1).
+        end = min(size, math.ceil(self.horizon_row + self.focal_px * height_m / _OBJ_MIN_DEPTH_M))
+        reach = _OBJ_MIN_DEPTH_M if self._obj_top > 0 else view_distance_m
+        highest_top = self.horizon_row - self._obj_top * self.focal_px / reach
+        start = min(end, max(0, math.floor(highest_top - 0.5)))
+        self._band = slice(start, end)
+        rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
+        self._band_rows = rows.view(-1, 1, 1)
         self._work_cache: dict[tuple[int, torch.device], dict[str, torch.Tensor]] = {}
 
     # Precomputation -------------------------------------------------------------------------------
@@ -232,7 +238,7 @@ class Camera:
         colour = work["colour"]
         self._sky(heading, out=colour[:h0].view(h0, -1))
         self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
-        self._objects(colour[: self._band_rows.shape[0]], x, y, cos_h, sin_h, index, work)
+        self._objects(colour[self._band], x, y, cos_h, sin_h, index, work)
         packed = work["packed"].copy_(colour).transpose(0, 1)
         image = work["image"]
         for channel in range(3):  # into uint8 keeps the low byte
@@ -297,7 +303,7 @@ class Camera:
         torch.index_select(self._texture, 0, work["texel"].copy_(texel), out=out)
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
-        """Draws the nearest roadside objects over ``band`` (rows, B, W), the top rows."""
+        """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
         ids = self._obj_first[index].unsqueeze(-1) + self._obj_offsets  # (B, K), padded table
         xy = self._obj_xy.index_select(0, ids.view(-1)).view(*ids.shape, 2)
         rx, ry = xy[..., 0] - x.unsqueeze(-1), xy[..., 1] - y.unsqueeze(-1)
