@@ -1,6 +1,6 @@
 """TorcsEnv(pixels=True): driver's-eye frames from GUI TORCS on its own Xvfb display.
 
-Every reset starts GUI TORCS afresh (about 2-3 s), so these checks are few and marked slow.
+A fresh GUI TORCS takes 1.5-2 s to reach its first race, so these checks are few and marked slow.
 """
 
 import logging
@@ -220,8 +220,20 @@ def test_no_opengl_is_one_clear_error(make_env, monkeypatch):
         env.reset()
 
 
-def test_pixels_need_one_race_per_process_and_a_bool():
-    with pytest.raises(ValueError, match="races_per_process must be 1 with pixels=True"):
-        TorcsEnv(TRACK, pixels=True, races_per_process=2)
+def test_reset_runs_the_next_race_in_the_same_gui_torcs_then_a_fresh_one(make_env):
+    """The event's next race replays the first episode exactly (frames included), without
+    relaunching TORCS; when the event is used up a fresh TORCS does the same."""
+    env = make_env(races_per_process=2)
+    first, _ = drive(env, [STRAIGHT] * 30)
+    pid = env.torcs_pid
+    second, _ = drive(env, [STRAIGHT] * 30)
+    assert env.torcs_pid == pid  # the event's next race
+    third, _ = drive(env, [STRAIGHT] * 30)
+    assert env.torcs_pid != pid  # the event was used up: a fresh TORCS
+    assert torch.equal(second, first) and torch.equal(third, first)
+    assert env.faults == 0 and env._link.torcs.launches == 2
+
+
+def test_pixels_must_be_a_bool():
     with pytest.raises(ValueError, match="pixels must be a bool, got 1"):
         TorcsEnv(TRACK, pixels=1)

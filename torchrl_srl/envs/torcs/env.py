@@ -14,7 +14,8 @@ exiting) end the episode as truncated, are logged, and the next ``reset`` relaun
 
 With ``pixels=True`` TORCS runs its GUI on a virtual display of its own (Xvfb) and the bridge
 renders the driver's view of every observed state itself (see ``bridge/srl_bridge.cpp``), so that
-``"pixels"`` (uint8, 3 x 64 x 64) shows the same simulation step as the sensors.
+``"pixels"`` (uint8, 3 x 64 x 64) shows the same simulation step as the sensors. Its event's next
+race takes GUI TORCS a results screen (one Return key press) and the car's reloading, about 0.25 s.
 """
 
 from __future__ import annotations
@@ -90,9 +91,7 @@ class TorcsEnv(EnvBase):
         start_timeout_s: longest wait for a race to start, i.e. the first observation after a
             launch (default: ``receive_timeout_s``; 30 s with ``pixels``, where GUI TORCS walks
             its menus and loads the track's textures first).
-        races_per_process: races (episodes) per TORCS process before it is relaunched (default 50;
-            with ``pixels`` always 1: GUI TORCS cannot go on to the next race of its event after
-            the bridge ended one, so every reset relaunches it).
+        races_per_process: races (episodes) per TORCS process before it is relaunched (default 50).
         track_sensor_angles_deg: the NUM_TRACK_SENSORS range finder angles, + to the left.
         named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order
             (default; ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)``
@@ -146,18 +145,13 @@ class TorcsEnv(EnvBase):
         if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
             raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
         if races_per_process is None:
-            races_per_process = 1 if pixels else 50
+            races_per_process = 50
         if (
             isinstance(races_per_process, bool)
             or not isinstance(races_per_process, int)
             or races_per_process < 1
         ):
             raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
-        if pixels and races_per_process != 1:
-            raise ValueError(
-                f"races_per_process must be 1 with pixels=True (GUI TORCS is relaunched at every "
-                f"reset), got {races_per_process!r}"
-            )
         if rules is not None and not isinstance(rules, TerminationRules):
             raise ValueError(f"rules must be a TerminationRules, got {type(rules).__name__}")
         angles = tuple(float(a) for a in track_sensor_angles_deg)

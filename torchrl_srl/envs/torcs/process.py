@@ -5,7 +5,8 @@ on a virtual X display of its own (one ``Xvfb`` per instance, display number cho
 through ``-displayfd``, so instances never race for a number): the race file becomes the local
 directory's Quick Race, the window is the image size, the HUD and sound are switched off in the
 local config, and :meth:`TorcsProcess.press_start` presses Return (xdotool) to walk the menus
-(splash, main menu, Race, Quick Race, New Race) until the bridge reports the first observation.
+(splash, main menu, Race, Quick Race, New Race; for the event's next race, the results screen of
+the one before) until the bridge reports the first observation.
 
 ``torcs-bin`` is started directly (the ``/usr/games/torcs`` wrapper hides crashes and always exits
 0), in its own session and process group, with a private local directory and race file in a

@@ -76,6 +76,7 @@ struct Camera {
   void (*pixel_store)(GLenum, GLint) = nullptr;
   void (*read_pixels)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *) = nullptr;
   void (*screen_size)(int *, int *, int *, int *) = nullptr;
+  void (*timer_func)(unsigned int, void (*)(int), int) = nullptr;
   bool taken_over = false;
 };
 
@@ -167,6 +168,7 @@ void camera_init(Camera *cam) {
   cam->read_pixels = (void (*)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void *))need_symbol(
       "glReadPixels");
   cam->screen_size = (void (*)(int *, int *, int *, int *))need_symbol("_Z12GfScrGetSizePiS_S_S_");
+  cam->timer_func = (void (*)(unsigned int, void (*)(int), int))need_symbol("glutTimerFunc");
   if (!cam->engine) fail("TORCS's race engine is not running");
   if (!cam->engine->_reGraphicItf.refresh)
     fail("pixels need GUI TORCS: this TORCS has no graphics module loaded (console mode?)");
@@ -180,14 +182,26 @@ void camera_take_over(Camera *cam) {
   e->movieCapture.deltaSimu = RCM_MAX_DT_SIMU;
   e->movieCapture.deltaFrame = 1e12;
   e->movieCapture.lastFrame = e->_reCurTime;
-  e->movieCapture.outputBase = strdup("/nonexistent");  // only used if a frame is ever captured
+  static char no_output[] = "/nonexistent";  // only used if a frame is ever captured
+  e->movieCapture.outputBase = no_output;
   e->_displayMode = RM_DISP_MODE_CAPTURE;
   cam->taken_over = true;
 }
 
+/* A GLUT timer callback: the main loop's next turn after rbNewRace comes once the engine has set
+ * the race up (cars loaded, race screen active) and before its first update. Taking over there
+ * runs the prestart back to back too: the engine calls drive() only from its second second of
+ * prestart on, which normal pacing would spend in real time drawing frames. */
+void take_over_on_race_screen(int) {
+  if (bridge && bridge->cfg.pixels && !bridge->camera.taken_over) camera_take_over(&bridge->camera);
+}
+
 /* Hand pacing back to the engine so that it leaves its stepping loop and ends the race. */
 void camera_release(Camera *cam) {
-  if (cam->taken_over) cam->engine->movieCapture.deltaFrame = 0.0;
+  if (cam->taken_over) {
+    cam->engine->movieCapture.deltaFrame = 0.0;
+    cam->engine->_displayMode = RM_DISP_MODE_NORMAL;
+  }
 }
 
 /* Render the current state with TORCS's own graphics module into the back buffer and copy it,
@@ -438,7 +452,10 @@ void rb_new_race(int, tCarElt *, tSituation *) {
   if (bind(b->sock, (sockaddr *)&local, sizeof(local)) < 0) fail("cannot bind 127.0.0.1");
   if (connect(b->sock, (sockaddr *)&b->cfg.peer, sizeof(b->cfg.peer)) < 0)
     fail("cannot connect to SRL_BRIDGE_ADDR");
-  if (b->cfg.pixels) camera_init(&b->camera);
+  if (b->cfg.pixels) {
+    camera_init(&b->camera);
+    b->camera.timer_func(0, take_over_on_race_screen, 0);
+  }
 }
 
 void rb_drive(int, tCarElt *car, tSituation *s) {
