@@ -19,6 +19,7 @@ from torchrl.envs.utils import check_env_specs
 
 from torchrl_srl.envs.constants import IMAGE_CHANNELS, IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.envs.torcs import DisplayError, TorcsEnv, TorcsFaultError, process
+from torchrl_srl.envs.torcs.paths import load_install
 
 pytestmark = [pytest.mark.torcs, pytest.mark.slow]
 
@@ -193,8 +194,26 @@ def _running(pid: int) -> bool:
         return False
 
 
+def test_gui_config_sets_window_size_view_distance_and_no_hud(tmp_path):
+    local = tmp_path / "local"
+    shutil.copytree(load_install().config_dir, local, symlinks=True)
+    process.configure_gui(local, IMAGE_SIZE)
+    config = local / "config"
+    screen = (config / "screen.xml").read_text()
+    assert f'<attnum name="x" val="{IMAGE_SIZE}"/>' in screen
+    assert f'<attnum name="y" val="{IMAGE_SIZE}"/>' in screen
+    graph = (config / "graph.xml").read_text()
+    assert f'<attnum name="fov factor" val="{process.VIEW_DISTANCE_FACTOR}"/>' in graph
+    assert graph.count('<section name="Display Mode">') == 1
+    assert graph.count('<attnum name="driver board" val="0"/>') == 2  # screen 0 and our car
+    assert '<attstr name="state" val="disabled"/>' in (config / "sound.xml").read_text()
+    (config / "graph.xml").write_text(graph.replace("fov factor", "fov"))
+    with pytest.raises(RuntimeError, match="has no Graphic/fov factor"):
+        process.configure_gui(local, IMAGE_SIZE)
+
+
 def test_a_failed_setup_leaves_no_temporary_folder(monkeypatch):
-    def broken(local_dir, pixels):
+    def broken(*args):
         raise OSError("disk full")
 
     monkeypatch.setattr(process, "configure_gui", broken)
@@ -234,6 +253,9 @@ def test_reset_runs_the_next_race_in_the_same_gui_torcs_then_a_fresh_one(make_en
     assert env.faults == 0 and env._link.torcs.launches == 2
 
 
-def test_pixels_must_be_a_bool():
+def test_bad_camera_options_are_one_clear_error():
     with pytest.raises(ValueError, match="pixels must be a bool, got 1"):
         TorcsEnv(TRACK, pixels=1)
+    for bad in (0, -1.0, True, "far"):
+        with pytest.raises(ValueError, match=f"view_distance_factor must be > 0, got {bad!r}"):
+            TorcsEnv(TRACK, pixels=True, view_distance_factor=bad)

@@ -53,6 +53,7 @@ from torchrl_srl.envs.specs import (
 from torchrl_srl.envs.torcs import protocol
 from torchrl_srl.envs.torcs.link import BridgeLink
 from torchrl_srl.envs.torcs.paths import TorcsInstall, load_install
+from torchrl_srl.envs.torcs.process import VIEW_DISTANCE_FACTOR
 
 SCR_KEY = "scr"
 
@@ -103,6 +104,10 @@ class TorcsEnv(EnvBase):
             TORCS never run at the same time, so putting TORCS on the CPU the Python process is
             pinned to saves a cross-CPU wake-up per message (``bench/torcs_throughput.py
             --pin-cpu``). This sets TORCS's affinity only, never the caller's.
+        view_distance_factor: with ``pixels``, how far the camera sees, in units of 600 m (TORCS's
+            ``fov factor``; its fog starts at half that distance). Less is cheaper to draw: the
+            default 0.5 (300 m) gives frames that differ from Debian's 2.0 only in faint distant
+            scenery, at 20-40% less torcs-bin CPU per step (``bench/torcs_pixels.py``).
         install_prefix: where the installer put TORCS's private files (default: its default).
         device: where the output tensors live.
 
@@ -129,6 +134,7 @@ class TorcsEnv(EnvBase):
         named_scr: bool = False,
         bridge_watchdog_s: float = 300.0,
         torcs_cpus: Sequence[int] | None = None,
+        view_distance_factor: float = VIEW_DISTANCE_FACTOR,
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
     ) -> None:
@@ -160,6 +166,10 @@ class TorcsEnv(EnvBase):
                 f"track_sensor_angles_deg must be {NUM_TRACK_SENSORS} angles in [-180, 180], "
                 f"got {track_sensor_angles_deg!r}"
             )
+        if isinstance(view_distance_factor, bool) or not (
+            isinstance(view_distance_factor, (int, float)) and view_distance_factor > 0
+        ):
+            raise ValueError(f"view_distance_factor must be > 0, got {view_distance_factor!r}")
         cpus = None
         if torcs_cpus is not None:
             cpus = frozenset(torcs_cpus)
@@ -209,6 +219,7 @@ class TorcsEnv(EnvBase):
             receive_timeout_s=self.receive_timeout_s,
             start_timeout_s=float(start_timeout_s),
             torcs_cpus=cpus,
+            view_distance_factor=float(view_distance_factor),
         )
         # The payload split in one call: car, track_pos, angle, speed, distance, elapsed, track,
         # curvature ahead, SCR block (protocol.h's order).

@@ -18,7 +18,7 @@ import torch
 
 from torchrl_srl.envs.torcs import protocol
 from torchrl_srl.envs.torcs.paths import TorcsInstall
-from torchrl_srl.envs.torcs.process import TorcsProcess
+from torchrl_srl.envs.torcs.process import VIEW_DISTANCE_FACTOR, TorcsProcess
 
 log = logging.getLogger(__name__)
 
@@ -40,13 +40,16 @@ class BridgeLink:
         receive_timeout_s: float,
         start_timeout_s: float,
         torcs_cpus: frozenset[int] | None = None,
+        view_distance_factor: float = VIEW_DISTANCE_FACTOR,
     ) -> None:
         self.layout = layout
         self.races_per_process = races_per_process
         self.receive_timeout_s = receive_timeout_s
         self.start_timeout_s = start_timeout_s
         # TorcsProcess checks the track before anything is created.
-        self.torcs = TorcsProcess(install, track, races_per_process, torcs_cpus, layout.pixels)
+        self.torcs = TorcsProcess(
+            install, track, races_per_process, torcs_cpus, layout.pixels, view_distance_factor
+        )
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))  # loopback only, a free port: no clash between envs
         self.sock.settimeout(POLL_S)

@@ -124,8 +124,19 @@ GRAPH_DISPLAY_MODE = f"""  <section name="Display Mode">
 </params>"""
 
 
-def configure_gui(local_dir: Path, pixels: int) -> None:
-    """Edit a local directory's TORCS config for headless camera images of ``pixels`` square."""
+#: TorcsEnv's default for graph.xml's "fov factor" (Debian's default 2.0): it scales the driver camera's far plane
+#: (600 m x factor) and its fog (300-600 m x factor), and with them how much of the track TORCS
+#: culls, transforms and draws per frame, the bulk of a frame's cost with software OpenGL. At 0.5
+#: the view ends at 300 m, where a 10 m wide road is 2 pixels of the 64-pixel frame, so the
+#: frames differ from 2.0's only in faint distant scenery (README, "TORCS camera").
+VIEW_DISTANCE_FACTOR = 0.5
+
+
+def configure_gui(
+    local_dir: Path, pixels: int, view_distance_factor: float = VIEW_DISTANCE_FACTOR
+) -> None:
+    """Edit a local directory's TORCS config for headless camera images of ``pixels`` square, the
+    view reaching ``view_distance_factor`` x 600 m."""
     config = local_dir / "config"
     screen = config / "screen.xml"
     text = screen.read_text()
@@ -134,6 +145,11 @@ def configure_gui(local_dir: Path, pixels: int) -> None:
     screen.write_text(text)
     graph = config / "graph.xml"
     text = re.sub(r'\s*<section name="Display Mode">.*</params>', "", graph.read_text(), flags=re.S)
+    text, found = re.subn(
+        r'(<attnum name="fov factor" val=")[^"]*', rf"\g<1>{view_distance_factor}", text
+    )
+    if found != 1:
+        raise RuntimeError(f"{graph} has no Graphic/fov factor to set (not TORCS 1.3.7's file?)")
     graph.write_text(text.replace("</params>", "") + "\n" + GRAPH_DISPLAY_MODE + "\n")
     sound = config / "sound.xml"
     sound.write_text(
@@ -231,6 +247,7 @@ class TorcsProcess:
         races_per_process: int,
         cpus: frozenset[int] | None = None,
         pixels: int = 0,
+        view_distance_factor: float = VIEW_DISTANCE_FACTOR,
     ) -> None:
         self.install = install
         self.cpus = cpus
@@ -246,7 +263,7 @@ class TorcsProcess:
             shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
             if gui:  # the GUI's Quick Race menu runs this file
                 self.race_file = self.local_dir / "config" / "raceman" / "quickrace.xml"
-                configure_gui(self.local_dir, pixels)
+                configure_gui(self.local_dir, pixels, view_distance_factor)
             else:
                 self.race_file = self.workdir / "race.xml"
             self.race_file.write_text(race)
