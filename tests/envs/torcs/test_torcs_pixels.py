@@ -194,6 +194,16 @@ def _running(pid: int) -> bool:
         return False
 
 
+def test_render_threads_are_llvmpipes_threads_in_torcs(make_env):
+    for threads in (0, 1):
+        env = make_env(render_threads=threads)
+        env.reset()
+        tasks = Path(f"/proc/{env.torcs_pid}/task")
+        names = [(task / "comm").read_text().strip() for task in tasks.iterdir()]
+        assert sum(name.startswith("llvmpipe") for name in names) == threads, names
+        env.close()
+
+
 def test_gui_config_sets_window_size_view_distance_and_no_hud(tmp_path):
     local = tmp_path / "local"
     shutil.copytree(load_install().config_dir, local, symlinks=True)
@@ -259,3 +269,6 @@ def test_bad_camera_options_are_one_clear_error():
     for bad in (0, -1.0, True, "far"):
         with pytest.raises(ValueError, match=f"view_distance_factor must be > 0, got {bad!r}"):
             TorcsEnv(TRACK, pixels=True, view_distance_factor=bad)
+    for bad in (-1, 1.0, False):
+        with pytest.raises(ValueError, match=f"render_threads must be an int >= 0, got {bad!r}"):
+            TorcsEnv(TRACK, pixels=True, render_threads=bad)

@@ -108,6 +108,10 @@ class TorcsEnv(EnvBase):
             ``fov factor``; its fog starts at half that distance). Less is cheaper to draw: the
             default 0.5 (300 m) gives frames that differ from Debian's 2.0 only in faint distant
             scenery, at 20-40% less torcs-bin CPU per step (``bench/torcs_pixels.py``).
+        render_threads: with ``pixels``, the rasterizer threads of Mesa's llvmpipe in TORCS
+            (``LP_NUM_THREADS``). 0 (default) rasterizes in TORCS's own thread when the bridge reads
+            the frame: 15-40% more steps/s than llvmpipe's default of one thread per core on the
+            shared 2-core VM, where handing a 64x64 frame to other threads costs more than it saves.
         install_prefix: where the installer put TORCS's private files (default: its default).
         device: where the output tensors live.
 
@@ -135,6 +139,7 @@ class TorcsEnv(EnvBase):
         bridge_watchdog_s: float = 300.0,
         torcs_cpus: Sequence[int] | None = None,
         view_distance_factor: float = VIEW_DISTANCE_FACTOR,
+        render_threads: int = 0,
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
     ) -> None:
@@ -170,6 +175,12 @@ class TorcsEnv(EnvBase):
             isinstance(view_distance_factor, (int, float)) and view_distance_factor > 0
         ):
             raise ValueError(f"view_distance_factor must be > 0, got {view_distance_factor!r}")
+        if (
+            isinstance(render_threads, bool)
+            or not isinstance(render_threads, int)
+            or render_threads < 0
+        ):
+            raise ValueError(f"render_threads must be an int >= 0, got {render_threads!r}")
         cpus = None
         if torcs_cpus is not None:
             cpus = frozenset(torcs_cpus)
@@ -199,6 +210,8 @@ class TorcsEnv(EnvBase):
             "SRL_BRIDGE_RANGE_M": repr(TRACK_SENSOR_RANGE_M),
             "SRL_BRIDGE_PIXELS": str(self.layout.pixels),
         }
+        if pixels:
+            bridge_env["LP_NUM_THREADS"] = str(render_threads)
 
         self.observation_spec = make_observation_spec(
             (),
