@@ -1,13 +1,15 @@
 """Steps per second of one TorcsEnv(pixels=True), and the time from reset to the first observation.
 
     PYTHONPATH=. python bench/torcs_pixels.py [--steps 2000] [--resets 5] [--track g-track-1]
+        [--full-view-render-threads 0]
 
 Measured in one run:
 - ``pixels``: TorcsEnv(pixels=True) (GUI TORCS on its own Xvfb, the bridge renders and reads a
   64x64 frame per step) stepped by the scripted lane-keeping policy, resets taken out;
 - ``full_view``: the same with ``view_distance_factor=2.0`` (Debian's own "fov factor": the camera
   sees 1200 m instead of 300 m), stepped in alternating blocks with ``pixels`` so that both see the
-  same load on a shared machine;
+  same load on a shared machine; ``--full-view-render-threads 2`` gives it llvmpipe's own thread
+  count too, i.e. the settings before view_distance_factor and render_threads existed;
 - ``console``: the same loop with console TorcsEnv (no rendering), the baseline;
 - where the time goes: CPU milliseconds per step of torcs-bin (all its threads: simulation and
   software-GL rendering; in console mode the simulation alone) and of this Python process, from
@@ -108,11 +110,19 @@ def main() -> None:
     parser.add_argument("--resets", type=int, default=5)
     parser.add_argument("--track", default="g-track-1")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
+    parser.add_argument(
+        "--full-view-render-threads", type=int, default=0, help="render_threads of full_view"
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
 
     pixels_env = TorcsEnv(args.track, pixels=True)
-    full_env = TorcsEnv(args.track, pixels=True, view_distance_factor=2.0)
+    full_env = TorcsEnv(
+        args.track,
+        pixels=True,
+        view_distance_factor=2.0,
+        render_threads=args.full_view_render_threads,
+    )
     try:
         pixels, full = Meter(pixels_env), Meter(full_env)
         while pixels.steps < args.steps:
@@ -147,7 +157,8 @@ def main() -> None:
         f"rendering), python CPU {px_own:.2f} ms"
     )
     print(
-        f"full view (view_distance_factor 2.0): {fv:.0f} steps/s; per step torcs-bin CPU "
+        f"full view (view_distance_factor 2.0, render_threads {args.full_view_render_threads}): "
+        f"{fv:.0f} steps/s; per step torcs-bin CPU "
         f"{fv_torcs:.2f} ms, python CPU {fv_own:.2f} ms"
     )
     print(

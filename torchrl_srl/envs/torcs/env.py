@@ -107,7 +107,7 @@ class TorcsEnv(EnvBase):
         view_distance_factor: with ``pixels``, how far the camera sees, in units of 600 m (TORCS's
             ``fov factor``; its fog starts at half that distance). Less is cheaper to draw: the
             default 0.5 (300 m) gives frames that differ from Debian's 2.0 only in faint distant
-            scenery, at 20-40% less torcs-bin CPU per step (``bench/torcs_pixels.py``).
+            scenery, at 25-30% less torcs-bin CPU per step (``bench/torcs_pixels.py``).
         render_threads: with ``pixels``, the rasterizer threads of Mesa's llvmpipe in TORCS
             (``LP_NUM_THREADS``). 0 (default) rasterizes in TORCS's own thread when the bridge reads
             the frame: 15-40% more steps/s than llvmpipe's default of one thread per core on the
