@@ -1,6 +1,6 @@
 """TorcsEnv(pixels=True): driver's-eye frames from GUI TORCS on its own Xvfb display.
 
-Every reset starts GUI TORCS afresh (about 2-3 s), so these checks are few and marked slow.
+A fresh GUI TORCS takes 1.5-2 s to reach its first race, so these checks are few and marked slow.
 """
 
 import logging
@@ -19,6 +19,7 @@ from torchrl.envs.utils import check_env_specs
 
 from torchrl_srl.envs.constants import IMAGE_CHANNELS, IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.envs.torcs import DisplayError, TorcsEnv, TorcsFaultError, process
+from torchrl_srl.envs.torcs.paths import load_install
 
 pytestmark = [pytest.mark.torcs, pytest.mark.slow]
 
@@ -193,8 +194,36 @@ def _running(pid: int) -> bool:
         return False
 
 
+def test_render_threads_are_llvmpipes_threads_in_torcs(make_env):
+    for threads in (0, 1):
+        env = make_env(render_threads=threads)
+        env.reset()
+        tasks = Path(f"/proc/{env.torcs_pid}/task")
+        names = [(task / "comm").read_text().strip() for task in tasks.iterdir()]
+        assert sum(name.startswith("llvmpipe") for name in names) == threads, names
+        env.close()
+
+
+def test_gui_config_sets_window_size_view_distance_and_no_hud(tmp_path):
+    local = tmp_path / "local"
+    shutil.copytree(load_install().config_dir, local, symlinks=True)
+    process.configure_gui(local, IMAGE_SIZE)
+    config = local / "config"
+    screen = (config / "screen.xml").read_text()
+    assert f'<attnum name="x" val="{IMAGE_SIZE}"/>' in screen
+    assert f'<attnum name="y" val="{IMAGE_SIZE}"/>' in screen
+    graph = (config / "graph.xml").read_text()
+    assert f'<attnum name="fov factor" val="{process.VIEW_DISTANCE_FACTOR}"/>' in graph
+    assert graph.count('<section name="Display Mode">') == 1
+    assert graph.count('<attnum name="driver board" val="0"/>') == 2  # screen 0 and our car
+    assert '<attstr name="state" val="disabled"/>' in (config / "sound.xml").read_text()
+    (config / "graph.xml").write_text(graph.replace("fov factor", "fov"))
+    with pytest.raises(RuntimeError, match="has no Graphic/fov factor"):
+        process.configure_gui(local, IMAGE_SIZE)
+
+
 def test_a_failed_setup_leaves_no_temporary_folder(monkeypatch):
-    def broken(local_dir, pixels):
+    def broken(*args):
         raise OSError("disk full")
 
     monkeypatch.setattr(process, "configure_gui", broken)
@@ -220,8 +249,26 @@ def test_no_opengl_is_one_clear_error(make_env, monkeypatch):
         env.reset()
 
 
-def test_pixels_need_one_race_per_process_and_a_bool():
-    with pytest.raises(ValueError, match="races_per_process must be 1 with pixels=True"):
-        TorcsEnv(TRACK, pixels=True, races_per_process=2)
+def test_reset_runs_the_next_race_in_the_same_gui_torcs_then_a_fresh_one(make_env):
+    """The event's next race replays the first episode exactly (frames included), without
+    relaunching TORCS; when the event is used up a fresh TORCS does the same."""
+    env = make_env(races_per_process=2)
+    first, _ = drive(env, [STRAIGHT] * 30)
+    pid = env.torcs_pid
+    second, _ = drive(env, [STRAIGHT] * 30)
+    assert env.torcs_pid == pid  # the event's next race
+    third, _ = drive(env, [STRAIGHT] * 30)
+    assert env.torcs_pid != pid  # the event was used up: a fresh TORCS
+    assert torch.equal(second, first) and torch.equal(third, first)
+    assert env.faults == 0 and env._link.torcs.launches == 2
+
+
+def test_bad_camera_options_are_one_clear_error():
     with pytest.raises(ValueError, match="pixels must be a bool, got 1"):
         TorcsEnv(TRACK, pixels=1)
+    for bad in (0, -1.0, True, "far"):
+        with pytest.raises(ValueError, match=f"view_distance_factor must be > 0, got {bad!r}"):
+            TorcsEnv(TRACK, pixels=True, view_distance_factor=bad)
+    for bad in (-1, 1.0, False):
+        with pytest.raises(ValueError, match=f"render_threads must be an int >= 0, got {bad!r}"):
+            TorcsEnv(TRACK, pixels=True, render_threads=bad)

@@ -14,7 +14,8 @@ exiting) end the episode as truncated, are logged, and the next ``reset`` relaun
 
 With ``pixels=True`` TORCS runs its GUI on a virtual display of its own (Xvfb) and the bridge
 renders the driver's view of every observed state itself (see ``bridge/srl_bridge.cpp``), so that
-``"pixels"`` (uint8, 3 x 64 x 64) shows the same simulation step as the sensors.
+``"pixels"`` (uint8, 3 x 64 x 64) shows the same simulation step as the sensors. Its event's next
+race takes GUI TORCS a results screen (one Return key press) and the car's reloading, about 0.25 s.
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ from torchrl_srl.envs.specs import (
 from torchrl_srl.envs.torcs import protocol
 from torchrl_srl.envs.torcs.link import BridgeLink
 from torchrl_srl.envs.torcs.paths import TorcsInstall, load_install
+from torchrl_srl.envs.torcs.process import VIEW_DISTANCE_FACTOR
 
 SCR_KEY = "scr"
 #: What TorcsEnv writes into the receive buffer's client slot: reward, terminated, truncated, done.
@@ -97,9 +99,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         start_timeout_s: longest wait for a race to start, i.e. the first observation after a
             launch (default: ``receive_timeout_s``; 30 s with ``pixels``, where GUI TORCS walks
             its menus and loads the track's textures first).
-        races_per_process: races (episodes) per TORCS process before it is relaunched (default 50;
-            with ``pixels`` always 1: GUI TORCS cannot go on to the next race of its event after
-            the bridge ended one, so every reset relaunches it).
+        races_per_process: races (episodes) per TORCS process before it is relaunched (default 50).
         track_sensor_angles_deg: the NUM_TRACK_SENSORS range finder angles, + to the left.
         named_scr: the SCR fields as one ``"scr"`` tensor in ``protocol.SCR_FIELDS`` order
             (default; ``protocol.SCR_SLICES[name]`` indexes it), or as separate ``("scr", name)``
@@ -111,6 +111,14 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             TORCS never run at the same time, so putting TORCS on the CPU the Python process is
             pinned to saves a cross-CPU wake-up per message (``bench/torcs_throughput.py
             --pin-cpu``). This sets TORCS's affinity only, never the caller's.
+        view_distance_factor: with ``pixels``, how far the camera sees, in units of 600 m (TORCS's
+            ``fov factor``; its fog starts at half that distance). Less is cheaper to draw: the
+            default 0.5 (300 m) gives frames that differ from Debian's 2.0 only in faint distant
+            scenery, at 25-30% less torcs-bin CPU per step (``bench/torcs_pixels.py``).
+        render_threads: with ``pixels``, the rasterizer threads of Mesa's llvmpipe in TORCS
+            (``LP_NUM_THREADS``). 0 (default) rasterizes in TORCS's own thread when the bridge reads
+            the frame: 15-40% more steps/s than llvmpipe's default of one thread per core on the
+            shared 2-core VM, where handing a 64x64 frame to other threads costs more than it saves.
         install_prefix: where the installer put TORCS's private files (default: its default).
         device: where the output tensors live.
 
@@ -137,6 +145,8 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         named_scr: bool = False,
         bridge_watchdog_s: float = 300.0,
         torcs_cpus: Sequence[int] | None = None,
+        view_distance_factor: float = VIEW_DISTANCE_FACTOR,
+        render_threads: int = 0,
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
     ) -> None:
@@ -153,18 +163,13 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         if not (isinstance(bridge_watchdog_s, (int, float)) and bridge_watchdog_s > 0):
             raise ValueError(f"bridge_watchdog_s must be > 0 s, got {bridge_watchdog_s!r}")
         if races_per_process is None:
-            races_per_process = 1 if pixels else 50
+            races_per_process = 50
         if (
             isinstance(races_per_process, bool)
             or not isinstance(races_per_process, int)
             or races_per_process < 1
         ):
             raise ValueError(f"races_per_process must be a positive int, got {races_per_process!r}")
-        if pixels and races_per_process != 1:
-            raise ValueError(
-                f"races_per_process must be 1 with pixels=True (GUI TORCS is relaunched at every "
-                f"reset), got {races_per_process!r}"
-            )
         if rules is not None and not isinstance(rules, TerminationRules):
             raise ValueError(f"rules must be a TerminationRules, got {type(rules).__name__}")
         angles = tuple(float(a) for a in track_sensor_angles_deg)
@@ -173,6 +178,16 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
                 f"track_sensor_angles_deg must be {NUM_TRACK_SENSORS} angles in [-180, 180], "
                 f"got {track_sensor_angles_deg!r}"
             )
+        if isinstance(view_distance_factor, bool) or not (
+            isinstance(view_distance_factor, (int, float)) and view_distance_factor > 0
+        ):
+            raise ValueError(f"view_distance_factor must be > 0, got {view_distance_factor!r}")
+        if (
+            isinstance(render_threads, bool)
+            or not isinstance(render_threads, int)
+            or render_threads < 0
+        ):
+            raise ValueError(f"render_threads must be an int >= 0, got {render_threads!r}")
         cpus = None
         if torcs_cpus is not None:
             cpus = frozenset(torcs_cpus)
@@ -202,6 +217,8 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             "SRL_BRIDGE_RANGE_M": repr(TRACK_SENSOR_RANGE_M),
             "SRL_BRIDGE_PIXELS": str(self.layout.pixels),
         }
+        if pixels:
+            bridge_env["LP_NUM_THREADS"] = str(render_threads)
 
         self.observation_spec = make_observation_spec(
             (),
@@ -222,6 +239,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             receive_timeout_s=self.receive_timeout_s,
             start_timeout_s=float(start_timeout_s),
             torcs_cpus=cpus,
+            view_distance_factor=float(view_distance_factor),
         )
         # Every tensor of a step is a view of the datagram's receive buffer (never reused): one
         # float32 view split in one call into the header words (unused), car, track_pos, angle,
