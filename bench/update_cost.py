@@ -17,6 +17,7 @@ configuration (first --threads value, eager):
     rl/plain=R.RR sim/plain=S.SS alt/plain=A.AA
 
 Usage: PYTHONPATH=. python bench/update_cost.py [--threads 1 2] [--compile off|on|both]
+       [--clock wall|cpu] [--methods rl sim alt] [--rounds 31] [--per-round 5]
 """
 
 from __future__ import annotations
@@ -25,25 +26,16 @@ import argparse
 import copy
 import statistics
 import time
-import warnings
 
 import torch
 import torch.nn.functional as F
-from torchrl.objectives import HardUpdate
 
 from torchrl_srl.envs.normalisation import normalise_track
 from torchrl_srl.envs.specs import make_observation_spec
+from torchrl_srl.integration.methods import Updater
 from torchrl_srl.modules import downsample_pixels, make_srl_model
 from torchrl_srl.modules.model import SRLModel
-from torchrl_srl.objectives import (
-    PAPER_GAMMA,
-    QFixLoss,
-    SRLLoss,
-    make_dqn_loss,
-    make_srl_terms,
-    sum_losses,
-    unique_parameters,
-)
+from torchrl_srl.objectives import PAPER_GAMMA, PAPER_TERMS, QFixLoss, sum_losses
 
 BATCH = 16
 LR = 3e-4  # appendix
@@ -67,41 +59,33 @@ def make_batch(batch: int, seed: int = 0):
 
 # --- TorchRL ---------------------------------------------------------------------------------
 class TorchRLImpl:
-    """The library path: DQNLoss on SRLModel.q_network, SRLLoss for the SRL terms."""
+    """The library path as training runs it: the losses, optimiser and target updater of
+    :class:`~torchrl_srl.integration.Updater` (``DoubleDQNLoss`` on ``SRLModel.q_network``,
+    ``SRLLoss`` for eq. 9/10)."""
 
     def __init__(self, model: SRLModel, method: str, compile_loss: bool):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self.dqn = make_dqn_loss(model)
-            self.updater = HardUpdate(self.dqn, value_network_update_interval=HARD_UPDATE)
-        terms = make_srl_terms(model)
-        if method == "rl":
-            self.phases = [self._dqn_loss]
-        elif method == "sim":
-            self.sim = SRLLoss(model.transition_encoder, terms, rl_loss=self.dqn)
-            self.phases = [lambda td: sum_losses(self.sim(td))]
-        else:
-            self.qfix = QFixLoss(model.q_network)
-            self.srl = SRLLoss(model.transition_encoder, terms, qfix=self.qfix)
-            self.phases = [lambda td: sum_losses(self.srl(td)), self._dqn_loss]
-        modules = [self.dqn] + ([self.srl] if method == "alt" else [])
-        modules += [self.sim] if method == "sim" else []
-        self.optim = torch.optim.Adam(unique_parameters(*modules), lr=LR)
+        terms = PAPER_TERMS if method != "rl" else ()
+        self.updater = Updater(
+            model, method, terms=terms, lr=LR, target_update_interval=HARD_UPDATE
+        )
+        u = self.updater
+        losses = {"rl": [u.rl_loss], "sim": [u.sim_loss], "alt": [u.srl_phase_loss, u.rl_loss]}
+        self.phases = [lambda td, loss=loss: sum_losses(loss(td)) for loss in losses[method]]
+        # The target network is stepped after RL updates only (Updater.run).
+        self.rl_phase = [loss is not u.srl_phase_loss for loss in losses[method]]
         if compile_loss:
             self.phases = [torch.compile(p) for p in self.phases]
 
-    def _dqn_loss(self, td):
-        return self.dqn(td)["loss"]
-
     def prepare(self, td):
-        if hasattr(self, "qfix"):
-            self.qfix.snapshot_(td)
+        if self.rl_phase != [True]:
+            self.updater.qfix.snapshot_(td)
         return td
 
-    def step(self):
-        self.optim.step()
-        self.optim.zero_grad(set_to_none=True)
-        self.updater.step()
+    def step(self, phase: int):
+        self.updater.optimizer.step()
+        self.updater.optimizer.zero_grad(set_to_none=True)
+        if self.rl_phase[phase]:
+            self.updater.target_updater.step()
 
 
 # --- plain PyTorch ---------------------------------------------------------------------------
@@ -206,7 +190,7 @@ class PlainImpl:
             self.snapshot = self.q(self.embed(self.encoders, b["obs"]))
         return b
 
-    def step(self):
+    def step(self, phase: int):
         self.optim.step()
         self.optim.zero_grad(set_to_none=True)
         self.updates += 1
@@ -217,25 +201,30 @@ class PlainImpl:
                 target.load_state_dict(online.state_dict())
 
 
-def run_updates(impl, batch, n: int, stages: dict[str, float] | None = None) -> float:
+#: --clock: wall time, or the CPU time of the process (all its threads), which a shared machine's
+#: other load disturbs less (a preempted update does not count the time it waits).
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def run_updates(impl, batch, n: int, clock, stages: dict[str, float] | None = None) -> float:
     """Mean seconds per update over n updates (each phase: forward, backward, step)."""
-    start = time.perf_counter()
+    start = clock()
     for _ in range(n):
-        for phase in impl.phases:
-            t0 = time.perf_counter()
+        for index, phase in enumerate(impl.phases):
+            t0 = clock()
             loss = phase(batch)
-            t1 = time.perf_counter()
+            t1 = clock()
             loss.backward()
-            t2 = time.perf_counter()
-            impl.step()
-            t3 = time.perf_counter()
+            t2 = clock()
+            impl.step(index)
+            t3 = clock()
             if stages is not None:
                 for name, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2), strict=True):
                     stages[name] += dt
-    return (time.perf_counter() - start) / n
+    return (clock() - start) / n
 
 
-def measure(method: str, compile_loss: bool, rounds: int, per_round: int):
+def measure(method: str, compile_loss: bool, rounds: int, per_round: int, clock):
     torch.manual_seed(0)
     base = make_srl_model()
     impls = {
@@ -246,12 +235,12 @@ def measure(method: str, compile_loss: bool, rounds: int, per_round: int):
     batches = {name: impl.prepare(td.clone()) for name, impl in impls.items()}
     warmup = 3 if compile_loss else 1
     for name, impl in impls.items():
-        run_updates(impl, batches[name], warmup * per_round)
+        run_updates(impl, batches[name], warmup * per_round, clock)
     times = {name: [] for name in impls}
     stages = {name: dict.fromkeys(STAGES, 0.0) for name in impls}
     for _ in range(rounds):
         for name, impl in impls.items():
-            times[name].append(run_updates(impl, batches[name], per_round, stages[name]))
+            times[name].append(run_updates(impl, batches[name], per_round, clock, stages[name]))
     medians = {name: statistics.median(t) for name, t in times.items()}
     # Each round's ratio pairs two runs adjacent in time, which cancels slow drifts in the load
     # of a shared machine better than a ratio of medians.
@@ -278,11 +267,12 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=31)
     parser.add_argument("--per-round", type=int, default=5)
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    parser.add_argument("--clock", choices=tuple(CLOCKS), default="wall")
     args = parser.parse_args()
     compiles = {"off": [False], "on": [True], "both": [False, True]}[args.compile]
     default_ratios = None
     print(
-        f"batch {BATCH}, pixels+track+car; ms: median over {args.rounds} interleaved rounds of "
+        f"batch {BATCH}, pixels+track+car, {args.clock} clock; ms: median over {args.rounds} interleaved rounds of "
         f"{args.per_round} updates; ratio: median of the rounds' torchrl/plain"
     )
     print(
@@ -294,7 +284,9 @@ def main() -> None:
         for compile_loss in compiles:
             ratios = {}
             for method in args.methods:
-                medians, ratio, parts = measure(method, compile_loss, args.rounds, args.per_round)
+                medians, ratio, parts = measure(
+                    method, compile_loss, args.rounds, args.per_round, CLOCKS[args.clock]
+                )
                 ratios[method] = ratio
                 split = " | ".join(
                     "/".join(f"{parts[n][s] * 1e3:.2f}" for s in STAGES) for n in medians

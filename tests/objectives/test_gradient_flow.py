@@ -99,10 +99,14 @@ def test_dqn_in_srl_loss_is_double_dqn_with_target_encoder_and_target_q_head(tra
         for p in dqn.target_value_network_params.values(True, True):
             p.add_(0.05 * torch.randn_like(p))
     td = transitions(8)
-    calls = []
-    model.encoder.pixels.register_forward_hook(lambda *a: calls.append(1))
+    calls = {"online": 0, "target": 0}
+    for name, encoder in (
+        ("online", model.encoder),
+        ("target", dqn.target_value_network[0].encoder),
+    ):
+        encoder.pixels.register_forward_hook(lambda *a, n=name: calls.update({n: calls[n] + 1}))
     loss = sim(td)["loss_rl"]
-    assert len(calls) == 2  # the transition encoder and the target encoder, nothing else
+    assert calls == {"online": 1, "target": 1}  # the transition encoder, the target encoder
 
     target = MultimodalEncoder(model.encoder.modalities)  # loaded with the target parameters
     target_head = AffineHead([30], 6)

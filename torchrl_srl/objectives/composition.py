@@ -21,12 +21,13 @@ from collections.abc import Iterable, Mapping, Sequence
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torch import nn
-from torchrl.objectives import DQNLoss, LossModule
+from torchrl.objectives import LossModule
 
 from torchrl_srl.modules.embedding import TransitionEncoder
 from torchrl_srl.modules.model import SRLModel
 from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
 from torchrl_srl.objectives.diversity import DiversityLoss
+from torchrl_srl.objectives.dqn import DoubleDQNLoss
 from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
 from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
 from torchrl_srl.objectives.qfix import QFixLoss
@@ -59,17 +60,14 @@ def unique_parameters(*modules: nn.Module) -> list[nn.Parameter]:
 
 def make_dqn_loss(
     model: SRLModel, *, gamma: float = PAPER_GAMMA, loss_function: str = "l2"
-) -> DQNLoss:
-    """TorchRL's double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head.
+) -> DoubleDQNLoss:
+    """Double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head: TorchRL's
+    ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`).
 
     Build ``HardUpdate``/``SoftUpdate`` on the returned loss (it owns the target parameters).
     """
-    loss = DQNLoss(
-        model.q_network,
-        double_dqn=True,
-        delay_value=True,
-        action_space=model.action_spec,
-        loss_function=loss_function,
+    loss = DoubleDQNLoss(
+        model.q_network, action_space=model.action_spec, loss_function=loss_function
     )
     loss.make_value_estimator(gamma=gamma)
     return loss
@@ -127,11 +125,15 @@ class SRLLoss(LossModule):
     the SRL terms alone (pre-training), all on one shared encoder.
 
     Forward: embeds the batch once with ``transition_encoder`` (on a shallow copy; the input
-    tensordict only receives the RL loss's priority entry, e.g. DQN's ``td_error``), then
-    returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
+    tensordict only receives the RL loss's priority entry, e.g. DQN's ``td_error``) when a term
+    or Q-fix reads the embeddings, then returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
     and for each SRL term ``loss_<name>`` = c_SRL c_name L_name, plus the unweighted values as
     detached ``raw_<name>`` metrics. A probe-only term is weighted by c_name alone (it does not
     shape the representation, so c_SRL, the representation trade-off, does not apply).
+
+    With the RL term alone nothing reads ``("next", "embedding")`` with a gradient, so the RL
+    loss encodes what it needs itself (s_t with gradient, s_t+1 without): one batched call would
+    also run the backward pass through the next half of the batch, only to find no gradient.
 
     Coefficients are buffers: ``srl_coef``, ``qfix_coef`` (assignable, e.g. ``loss.srl_coef =
     0.1``) and ``coef_<name>`` (:meth:`set_coefs`).
@@ -214,7 +216,8 @@ class SRLLoss(LossModule):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         td = tensordict.copy()
-        self.transition_encoder(td)
+        if self.terms or self.qfix is not None:
+            self.transition_encoder(td)
         out = {}
         if self.rl_loss is not None:
             out["loss_rl"] = sum_losses(self.rl_loss(td))

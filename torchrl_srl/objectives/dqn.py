@@ -1,0 +1,184 @@
+"""Double DQN (eq. 2) as TorchRL's ``DQNLoss`` without its redundant parameter swaps.
+
+TorchRL's ``DQNLoss(double_dqn=True)`` evaluates the value network three times per batch, each
+inside ``TensorDictParams.to_module``: with ``value_network_params`` on s_t, with their detached
+``.data`` on s_t+1 (the action choice) and with ``target_value_network_params`` on s_t+1. On this
+model a swap in and out costs about as much as a small layer's forward (the encoder tree has
+~30 parameter slots), and the three swaps were most of the gap to plain PyTorch. Two of them
+are redundant:
+
+- ``value_network_params`` *are* the value network's own ``nn.Parameter`` objects
+  (``from_module(as_module=True)``), so swapping them in changes nothing: the network is called
+  as it is (after checking that it still holds those tensors; otherwise it falls back to the
+  swap, as after ``loss.to(...)``, which moves the parameters but not the network).
+- evaluating with the detached ``.data`` equals evaluating the online network under
+  ``torch.no_grad()``: same values, no gradient.
+
+The target network is a real module: a copy of the value network whose parameter slots hold the
+very tensors of ``target_value_network_params`` (bound once, re-bound after ``_apply`` or
+``load_state_dict``). ``HardUpdate``/``SoftUpdate`` and ``load_state_dict`` write into those
+tensors in place, so the copy always computes with the current target parameters, and no swap
+is needed. Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
+(``make_value_estimator(gamma=...)``), ``loss_function``, ``reduction``, prioritised weights,
+the ``td_error`` priority written into the input, the ``"loss"`` output.
+
+Gradient: into the online network only (through a precomputed ``embedding`` when the network
+reuses it, see :class:`~torchrl_srl.modules.ReuseEmbedding`). The action choice and the TD
+target are computed under ``torch.no_grad()``, so no gradient flows through
+``("next", "embedding")`` or into the target parameters, whatever the value network reads.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import warnings
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase, dispatch
+from tensordict.nn.params import TensorDictParams
+from torch import nn
+from torchrl.data import TensorSpec
+from torchrl.objectives import DQNLoss
+from torchrl.objectives.utils import _select_action_value, distance_loss
+
+
+class _Holding:
+    """Whether ``module`` holds exactly the leaves of a ``TensorDictParams``, checked cheaply.
+
+    The leaves and the (owner module, attribute) slot of each are listed once (walking a ``TensorDictParams`` costs ~0.1 ms); :meth:`holds` then compares
+    identities. ``reset`` drops the list, for when the leaves may have been replaced
+    (``_apply``, ``load_state_dict``, a re-binding).
+    """
+
+    def __init__(self, module: nn.Module) -> None:
+        self.module = module
+        self.slots: list[tuple[nn.Module, str, torch.Tensor]] | None = None
+
+    def reset(self) -> None:
+        self.slots = None
+
+    def holds(self, params: TensorDictParams) -> bool:
+        if self.slots is None:
+            self.slots = []
+            for key, leaf in params.items(True, True):
+                *path, name = (key,) if isinstance(key, str) else key
+                owner = self.module
+                for part in path:
+                    owner = getattr(owner, part)
+                self.slots.append((owner, name, leaf))
+        for owner, name, leaf in self.slots:
+            # Where the slot lives: a parameter, a buffer, or a plain attribute (a tensor
+            # bound with preserve_module_state=False). Reading the dicts skips Module.__getattr__.
+            held = owner._parameters.get(name)
+            if held is None:
+                held = owner._buffers.get(name)
+                if held is None:
+                    held = owner.__dict__.get(name)
+            if held is not leaf:
+                return False
+        return True
+
+
+class DoubleDQNLoss(DQNLoss):
+    """``DQNLoss(double_dqn=True, delay_value=True)`` with one forward per network and no swaps.
+
+    L_RL = ( Q(s_t, a_t) - [r_t + gamma (1 - terminated) Q'(s_t+1, argmax_a Q(s_t+1, a))] )^2
+    (eq. 2 with the double-DQN target), Q' the target network (target encoder and target head).
+
+    Same constructor arguments as ``DQNLoss`` less ``double_dqn``/``delay_value`` (always on).
+    ``target_value_network_params`` are the target parameters, as in ``DQNLoss``: build
+    ``HardUpdate``/``SoftUpdate`` on this loss; :attr:`target_value_network` is the module that
+    computes with them. Replacing leaves of ``value_network_params`` or
+    ``target_value_network_params`` by hand (rather than writing into them) is not supported,
+    as for TorchRL's target updaters, which also keep references to the leaves.
+    """
+
+    def __init__(
+        self,
+        value_network: TensorDictModuleBase | nn.Module,
+        *,
+        loss_function: str = "l2",
+        action_space: str | TensorSpec | None = None,
+        reduction: str | None = None,
+        use_prioritized_weights: str | bool = "auto",
+    ) -> None:
+        with warnings.catch_warnings():
+            # DQNLoss's own annotations cover value_network(_params); ours are inherited.
+            warnings.filterwarnings("ignore", message="The name .* wasn't part of the annotations")
+            super().__init__(
+                value_network,
+                loss_function=loss_function,
+                delay_value=True,
+                double_dqn=True,
+                action_space=action_space,
+                reduction=reduction,
+                use_prioritized_weights=use_prioritized_weights,
+            )
+        # Not registered (like value_network): its slots hold target_value_network_params'
+        # tensors, which the loss already owns.
+        self.__dict__["target_value_network"] = self._make_target_network()
+        self.__dict__["_online"] = _Holding(self.value_network)
+        self.__dict__["_target"] = _Holding(self.target_value_network)
+        self.register_load_state_dict_post_hook(lambda module, _: module._forget_leaves())
+
+    def _make_target_network(self) -> nn.Module:
+        # Its own parameters are replaced by the target tensors when first bound.
+        return copy.deepcopy(self.value_network).requires_grad_(False)
+
+    def _forget_leaves(self) -> None:
+        self._online.reset()
+        self._target.reset()
+
+    def _apply(self, fn, *args, **kwargs):
+        out = super()._apply(fn, *args, **kwargs)
+        self._forget_leaves()
+        return out
+
+    def _online_network(self) -> contextlib.AbstractContextManager:
+        if self._online.holds(self.value_network_params):
+            return contextlib.nullcontext()
+        return self.value_network_params.to_module(self.value_network, preserve_module_state=False)
+
+    def _target_network(self) -> nn.Module:
+        params = self.target_value_network_params
+        if not self._target.holds(params):
+            params.to_module(
+                self.target_value_network, return_swap=False, preserve_module_state=False
+            )
+            self._target.reset()
+            if not self._target.holds(params):
+                raise RuntimeError("could not bind target_value_network_params to the target copy")
+        return self.target_value_network
+
+    @dispatch
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        keys = self.tensor_keys
+        td = tensordict.copy()
+        with self._online_network():
+            self.value_network(td)
+            pred_val = _select_action_value(
+                self.action_space, tensordict.get(keys.action), td.get(keys.action_value)
+            )
+            following = td.get("next")
+            with torch.no_grad():
+                choice = self.value_network(following.copy())
+        with torch.no_grad():
+            next_pred_val = self._target_network()(following.copy()).get(keys.action_value)
+            next_value = _select_action_value(
+                self.action_space, choice.get(keys.action), next_pred_val, keepdim=True
+            )
+            target_value = self.value_estimator.value_estimate(td, next_value=next_value)
+            target_value = target_value.squeeze(-1)
+            priority = (pred_val - target_value).pow(2).unsqueeze(-1)
+        if tensordict.device is not None:
+            priority = priority.to(tensordict.device)
+        tensordict.set(keys.priority, priority, inplace=True)
+        loss = distance_loss(pred_val, target_value, self.loss_function)
+        loss = self._reduce_loss(
+            loss, tensordict=tensordict, weights=self._maybe_get_priority_weight(tensordict)
+        )
+        td_out = TensorDict(loss=loss)
+        self._clear_weakrefs(tensordict, td_out, "value_network_params")
+        return td_out
