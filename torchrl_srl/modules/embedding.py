@@ -7,13 +7,15 @@
   transitions in **one** encoder call (root and next observations concatenated along the batch),
   so that every SRL loss reads both and none re-runs the encoder.
 - :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: it reuses a
-  precomputed embedding only where re-encoding would give the same value and gradient. DQNLoss
-  evaluates its value network three times: online on s_t (reused: the RL gradient reaches the
-  encoder through the shared embedding), with detached online parameters on s_t+1 (double-DQN
-  action choice: the next embedding is reused detached) and with the target parameters on s_t+1
-  (re-encoded with the target encoder). So the TD target uses the target encoder and never
-  carries gradient through ``("next", "embedding")`` (the pitfall of feeding a grad-carrying
-  next embedding to DQN's value estimator).
+  precomputed embedding only where re-encoding would give the same value and gradient. Double
+  DQN evaluates its value network three times: online on s_t (reused: the RL gradient reaches
+  the encoder through the shared embedding), online on s_t+1 without gradient (the action
+  choice: the next embedding is reused, under ``no_grad`` in
+  :class:`~torchrl_srl.objectives.DoubleDQNLoss`, detached with TorchRL's ``DQNLoss``, which
+  swaps in detached parameters) and with the target parameters on s_t+1 (re-encoded with the
+  target encoder). So the TD target uses the target encoder and never carries gradient through
+  ``("next", "embedding")`` (the pitfall of feeding a grad-carrying next embedding to DQN's
+  value estimator).
 """
 
 from __future__ import annotations
@@ -171,7 +173,7 @@ class ReuseEmbedding(TensorDictModuleBase):
     Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
 
     - its own registered ``nn.Parameter`` objects ("live"): the embedding is reused as is, so a
-      gradient reaches the encoder through it;
+      gradient reaches the encoder through it (none under ``torch.no_grad()``);
     - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
       ``.data`` copies other TorchRL losses use to block gradients): reused **detached**, which
       equals re-encoding with detached parameters in value and in gradient (none). Not checked
@@ -194,7 +196,7 @@ class ReuseEmbedding(TensorDictModuleBase):
         )
 
     def _parameter_set(self) -> str:
-        current = [getattr(module, name) for module, name, _ in self._slots]
+        current = [_attribute(module, name) for module, name, _ in self._slots]
         if all(c is live for c, (_, _, live) in zip(current, self._slots, strict=True)):
             return "live"
         if not torch.compiler.is_compiling() and all(
@@ -205,14 +207,27 @@ class ReuseEmbedding(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.out_keys[0]
-        if key in tensordict.keys(True):
+        embedding = tensordict.get(key, None)
+        if embedding is not None:
             parameter_set = self._parameter_set()
             if parameter_set == "live":
                 return tensordict
             if parameter_set == "detached":
-                tensordict.set(key, tensordict.get(key).detach())
+                tensordict.set(key, embedding.detach())
                 return tensordict
-        return self.encoder(tensordict)
+        # The encoder's own forward, without a second module call.
+        tensordict.set(key, self.encoder.embed(self.encoder.read(tensordict)))
+        return tensordict
+
+
+def _attribute(module: nn.Module, name: str) -> torch.Tensor:
+    """``getattr(module, name)`` for a parameter slot, reading the dicts (skips __getattr__)."""
+    value = module._parameters.get(name)
+    if value is None:
+        value = module._buffers.get(name)
+        if value is None:
+            value = module.__dict__.get(name)
+    return value
 
 
 def _same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:

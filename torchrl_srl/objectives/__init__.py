@@ -4,7 +4,7 @@ One file per equation: :mod:`.autoencoding` (3), :mod:`.reward_prediction` (4), 
 (5), :mod:`.diversity` (6), :mod:`.inverse_dynamics` (7), :mod:`.forward_dynamics` (8),
 :mod:`.qfix` (11); :mod:`.composition` holds eq. (9)/(10) (:class:`SRLLoss`) and
 :mod:`.calibration` the c_i rule of §III-A. The RL term (2) is TorchRL's ``DQNLoss``
-(:func:`make_dqn_loss`).
+without its redundant parameter swaps (:mod:`.dqn`, :func:`make_dqn_loss`).
 
 Every SRL term reads ``embedding`` / ``("next", "embedding")`` written once per batch by
 :class:`~torchrl_srl.modules.TransitionEncoder`, returns ``TensorDict(loss_<name>=...)``, and
@@ -23,6 +23,7 @@ from torchrl_srl.objectives.composition import (
     unique_parameters,
 )
 from torchrl_srl.objectives.diversity import DiversityLoss
+from torchrl_srl.objectives.dqn import DoubleDQNLoss
 from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
 from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
 from torchrl_srl.objectives.qfix import QFixLoss
@@ -34,6 +35,7 @@ __all__ = [
     "PAPER_TERMS",
     "AutoEncodingLoss",
     "DiversityLoss",
+    "DoubleDQNLoss",
     "ForwardDynamicsLoss",
     "InverseDynamicsLoss",
     "QFixLoss",

@@ -34,7 +34,8 @@ def next_key(key: NestedKey) -> tuple[str, ...]:
 class SRLLossBase(LossModule):
     """Base of the SRL terms and of Q-fix. Subclasses set ``_AcceptedKeys``, ``default_keys``,
     ``out_keys``, ``_head_names`` (attributes holding heads) and implement
-    ``_per_sample(tensordict)``; ``_read_keys`` may be overridden to list what is read."""
+    ``_per_sample(tensordict)`` (or :meth:`loss_value`, for a reduction of their own);
+    ``_read_keys`` may be overridden to list what is read."""
 
     _head_names: tuple[str, ...] = ()
     #: ``_AcceptedKeys`` fields that are read with a ``("next", ...)`` prefix.
@@ -100,12 +101,19 @@ class SRLLossBase(LossModule):
     def _per_sample(self, tensordict: TensorDictBase) -> torch.Tensor:
         raise NotImplementedError
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+    def loss_value(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The reduced loss as a tensor: what :meth:`forward` returns under ``out_keys[0]``.
+
+        :class:`~torchrl_srl.objectives.SRLLoss` calls this inside its own forward (which holds
+        TorchRL's loss context), sparing a module call and an output tensordict per term.
+        """
         per_sample = self._per_sample(tensordict)
-        loss = self._reduce_loss(
+        return self._reduce_loss(
             per_sample, tensordict, weights=self._maybe_get_priority_weight(tensordict)
         )
-        return TensorDict({self.out_keys[0]: loss}, batch_size=[])
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        return TensorDict({self.out_keys[0]: self.loss_value(tensordict)}, batch_size=[])
 
 
 def check_same_shape(owner: object, what: str, prediction: torch.Tensor, target: torch.Tensor):

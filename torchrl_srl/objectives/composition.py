@@ -26,6 +26,7 @@ from torchrl.objectives import LossModule
 from torchrl_srl.modules.embedding import TransitionEncoder
 from torchrl_srl.modules.model import SRLModel
 from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
+from torchrl_srl.objectives.common import SRLLossBase
 from torchrl_srl.objectives.diversity import DiversityLoss
 from torchrl_srl.objectives.dqn import DoubleDQNLoss
 from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
@@ -50,7 +51,11 @@ PAPER_GAMMA = 0.95
 
 def sum_losses(losses: TensorDictBase) -> torch.Tensor:
     """The sum of every entry whose name starts with ``"loss"`` (TorchRL's convention)."""
-    return sum(v for k, v in losses.items() if k.startswith("loss"))
+    total = 0  # replaced by the first entry: no extra ``0 + x`` op in the graph
+    for key, value in losses.items():
+        if key.startswith("loss"):
+            total = value if isinstance(total, int) else total + value
+    return total
 
 
 def unique_parameters(*modules: nn.Module) -> list[nn.Parameter]:
@@ -225,9 +230,17 @@ class SRLLoss(LossModule):
             if priority is not None and priority in td.keys(True):
                 tensordict.set(priority, td.get(priority))
         if self.qfix is not None:
-            out["loss_qfix"] = self.qfix_coef * sum_losses(self.qfix(td))
+            out["loss_qfix"] = self.qfix_coef * _term_value(self.qfix, td)
         for name, term in self.terms.items():
-            value = sum_losses(term(td))
+            value = _term_value(term, td)
             out[f"loss_{name}"] = self.term_weight(name) * value
             out[f"raw_{name}"] = value.detach()
         return TensorDict(out, batch_size=[])
+
+
+def _term_value(term: LossModule, tensordict: TensorDictBase) -> torch.Tensor:
+    """A term's loss: ``loss_value`` for our terms (no module call or output tensordict, inside
+    SRLLoss's own loss context), the sum of its ``loss*`` entries for any other LossModule."""
+    if isinstance(term, SRLLossBase):
+        return term.loss_value(tensordict)
+    return sum_losses(term(tensordict))

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
 
 from torchrl_srl.envs.constants import EMBEDDING_KEY
@@ -54,7 +54,7 @@ class DiversityLoss(SRLLossBase):
             keys if self.exclude_consecutive else [k for k in keys if k != self.tensor_keys.index]
         )
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+    def loss_value(self, tensordict: TensorDictBase) -> torch.Tensor:
         embedding = self._get(tensordict, self.tensor_keys.embedding)
         embedding = embedding.reshape(-1, embedding.shape[-1])
         n = embedding.shape[0]
@@ -86,4 +86,4 @@ class DiversityLoss(SRLLossBase):
             loss = pairwise.sum()
         else:
             loss = pairwise.sum() / keep.sum().clamp_min(1)
-        return TensorDict({self.out_keys[0]: loss}, batch_size=[])
+        return loss

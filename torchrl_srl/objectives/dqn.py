@@ -36,10 +36,11 @@ import warnings
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from tensordict.nn import TensorDictModuleBase, dispatch
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential, dispatch
 from tensordict.nn.params import TensorDictParams
 from torch import nn
 from torchrl.data import TensorSpec
+from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss
 from torchrl.objectives.utils import _select_action_value, distance_loss
 
@@ -47,14 +48,16 @@ from torchrl.objectives.utils import _select_action_value, distance_loss
 class _Holding:
     """Whether ``module`` holds exactly the leaves of a ``TensorDictParams``, checked cheaply.
 
-    The leaves and the (owner module, attribute) slot of each are listed once (walking a ``TensorDictParams`` costs ~0.1 ms); :meth:`holds` then compares
-    identities. ``reset`` drops the list, for when the leaves may have been replaced
+    The leaves are listed once with the dict each one sits in (its owner module's
+    ``_parameters``, ``_buffers`` or, once bound with ``preserve_module_state=False``, its
+    ``__dict__``): walking a ``TensorDictParams`` costs ~0.1 ms, :meth:`holds` then costs one
+    dict lookup per leaf. ``reset`` drops the list, for when the leaves may have been replaced
     (``_apply``, ``load_state_dict``, a re-binding).
     """
 
     def __init__(self, module: nn.Module) -> None:
         self.module = module
-        self.slots: list[tuple[nn.Module, str, torch.Tensor]] | None = None
+        self.slots: list[tuple[dict, str, torch.Tensor]] | None = None
 
     def reset(self) -> None:
         self.slots = None
@@ -67,18 +70,12 @@ class _Holding:
                 owner = self.module
                 for part in path:
                     owner = getattr(owner, part)
-                self.slots.append((owner, name, leaf))
-        for owner, name, leaf in self.slots:
-            # Where the slot lives: a parameter, a buffer, or a plain attribute (a tensor
-            # bound with preserve_module_state=False). Reading the dicts skips Module.__getattr__.
-            held = owner._parameters.get(name)
-            if held is None:
-                held = owner._buffers.get(name)
-                if held is None:
-                    held = owner.__dict__.get(name)
-            if held is not leaf:
-                return False
-        return True
+                where = next(
+                    (d for d in (owner._parameters, owner._buffers, owner.__dict__) if name in d),
+                    owner.__dict__,
+                )
+                self.slots.append((where, name, leaf))
+        return all(where.get(name) is leaf for where, name, leaf in self.slots)
 
 
 class DoubleDQNLoss(DQNLoss):
@@ -121,6 +118,9 @@ class DoubleDQNLoss(DQNLoss):
         self.__dict__["target_value_network"] = self._make_target_network()
         self.__dict__["_online"] = _Holding(self.value_network)
         self.__dict__["_target"] = _Holding(self.target_value_network)
+        # The online and target passes read action values only.
+        self.__dict__["_online_values"] = _action_value_network(self.value_network)
+        self.__dict__["_target_values"] = _action_value_network(self.target_value_network)
         self.register_load_state_dict_post_hook(lambda module, _: module._forget_leaves())
 
     def _make_target_network(self) -> nn.Module:
@@ -141,7 +141,7 @@ class DoubleDQNLoss(DQNLoss):
             return contextlib.nullcontext()
         return self.value_network_params.to_module(self.value_network, preserve_module_state=False)
 
-    def _target_network(self) -> nn.Module:
+    def _bind_target(self) -> None:
         params = self.target_value_network_params
         if not self._target.holds(params):
             params.to_module(
@@ -150,14 +150,13 @@ class DoubleDQNLoss(DQNLoss):
             self._target.reset()
             if not self._target.holds(params):
                 raise RuntimeError("could not bind target_value_network_params to the target copy")
-        return self.target_value_network
 
     @dispatch
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         keys = self.tensor_keys
         td = tensordict.copy()
         with self._online_network():
-            self.value_network(td)
+            self._online_values(td)
             pred_val = _select_action_value(
                 self.action_space, tensordict.get(keys.action), td.get(keys.action_value)
             )
@@ -165,7 +164,8 @@ class DoubleDQNLoss(DQNLoss):
             with torch.no_grad():
                 choice = self.value_network(following.copy())
         with torch.no_grad():
-            next_pred_val = self._target_network()(following.copy()).get(keys.action_value)
+            self._bind_target()
+            next_pred_val = self._target_values(following.copy()).get(keys.action_value)
             next_value = _select_action_value(
                 self.action_space, choice.get(keys.action), next_pred_val, keepdim=True
             )
@@ -182,3 +182,18 @@ class DoubleDQNLoss(DQNLoss):
         td_out = TensorDict(loss=loss)
         self._clear_weakrefs(tensordict, td_out, "value_network_params")
         return td_out
+
+
+def _action_value_network(network: nn.Module) -> nn.Module:
+    """``network`` without its final ``QValueModule``, if it ends in one (the usual DQN layout)
+    that has no action mask: a pass that only reads the action values then skips the argmax and
+    the action encoding. (With a mask, the QValueModule rewrites the masked values.)
+    """
+    if (
+        isinstance(network, TensorDictSequential)
+        and len(network.module) > 1
+        and isinstance(network.module[-1], QValueModule)
+        and network.module[-1].action_mask_key is None
+    ):
+        return TensorDictSequential(*network.module[:-1])
+    return network

@@ -1,0 +1,144 @@
+"""DoubleDQNLoss: TorchRL's double DQN, the same numbers, no parameter swaps."""
+
+import copy
+import warnings
+
+import pytest
+import torch
+from tensordict.nn.params import TensorDictParams
+from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+
+from torchrl_srl.modules import make_srl_model
+from torchrl_srl.objectives import PAPER_GAMMA, DoubleDQNLoss, make_dqn_loss
+
+VECTOR = ("track", "car")
+
+
+def torchrl_dqn(model):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        loss = DQNLoss(
+            model.q_network, double_dqn=True, delay_value=True, action_space=model.action_spec
+        )
+    loss.make_value_estimator(gamma=PAPER_GAMMA)
+    return loss
+
+
+def perturb_targets(*losses):
+    """Make the target parameters differ from the online ones, identically in every loss."""
+    noise = losses[0].target_value_network_params.apply(lambda p: 0.05 * torch.randn_like(p))
+    with torch.no_grad():
+        for loss in losses:
+            loss.target_value_network_params.apply_(lambda p, n: p.add_(n), noise)
+
+
+def assert_same(reference, ours, td, params):
+    """Same loss, td_error and gradients (incl. d/d embeddings when the batch holds them)."""
+    a, b = td.clone(), td.clone()
+    wrt = list(params) + [td.get(k) for k in ("embedding", ("next", "embedding")) if k in td]
+    expected = reference(a)["loss"]
+    got = ours(b)["loss"]
+    torch.testing.assert_close(got, expected)
+    torch.testing.assert_close(b["td_error"], a["td_error"])
+    for g_ref, g in zip(
+        torch.autograd.grad(expected, wrt, allow_unused=True, retain_graph=True),
+        torch.autograd.grad(got, wrt, allow_unused=True, retain_graph=True),
+        strict=True,
+    ):
+        assert (g_ref is None) == (g is None)
+        if g is not None:
+            torch.testing.assert_close(g, g_ref)
+
+
+@pytest.mark.parametrize("modalities", [VECTOR, ("pixels", "track", "car")], ids=["vector", "all"])
+def test_double_dqn_loss_equals_torchrl_dqn_loss_while_training(modalities, transitions):
+    torch.manual_seed(0)
+    model = make_srl_model(modalities)
+    reference, ours = torchrl_dqn(model), make_dqn_loss(model)
+    assert isinstance(ours, DoubleDQNLoss)
+    updaters = [SoftUpdate(loss, tau=0.3) for loss in (reference, ours)]
+    perturb_targets(reference, ours)
+    optim = torch.optim.SGD(model.parameters(), lr=0.05)
+    for step in range(3):
+        td = transitions(8, modalities, seed=step)
+        assert_same(reference, ours, td, model.parameters())
+        with_embeddings = td.clone()
+        model.transition_encoder(with_embeddings)  # the SRL path: the Q-network reuses them
+        assert_same(reference, ours, with_embeddings, model.parameters())
+        optim.zero_grad()
+        ours(td)["loss"].backward()
+        optim.step()
+        for updater in updaters:
+            updater.step()
+
+
+def test_double_dqn_loss_swaps_no_parameters_once_bound(transitions, monkeypatch):
+    model = make_srl_model(VECTOR)
+    dqn = make_dqn_loss(model)
+    HardUpdate(dqn, value_network_update_interval=2)
+    td = transitions(8, VECTOR)
+    dqn(td)  # binds the target copy to target_value_network_params once
+    swaps = []
+    original = TensorDictParams.to_module
+    monkeypatch.setattr(
+        TensorDictParams, "to_module", lambda *a, **k: swaps.append(1) or original(*a, **k)
+    )
+    for _ in range(3):
+        dqn(td)["loss"].backward()
+    assert swaps == []
+
+
+def test_target_network_computes_with_the_target_parameters_after_updates_loads_and_casts(
+    transitions,
+):
+    torch.manual_seed(0)
+    model = make_srl_model(VECTOR)
+    reference, ours = torchrl_dqn(model), make_dqn_loss(model)
+    hard = [HardUpdate(loss, value_network_update_interval=1) for loss in (reference, ours)]
+    perturb_targets(reference, ours)
+    td = transitions(8, VECTOR)
+    assert_same(reference, ours, td, model.parameters())
+    for updater in hard:  # copies online -> target in place
+        updater.step()
+    assert_same(reference, ours, td, model.parameters())
+
+    # load_state_dict with other target values (written in place, or assigned: re-bound)
+    other = make_dqn_loss(make_srl_model(VECTOR))
+    perturb_targets(other)
+    for assign in (False, True):
+        ours.load_state_dict(other.state_dict(), assign=assign)
+        reference.load_state_dict(other.state_dict(), assign=assign)
+        assert_same(reference, ours, td, model.parameters())
+
+    # dtype casts replace the leaves of both parameter sets: the loss follows them
+    model.double(), reference.double(), ours.double()
+    as_double = td.apply(lambda x: x.double() if x.is_floating_point() else x)
+    assert_same(reference, ours, as_double, model.parameters())
+
+
+def test_double_dqn_loss_falls_back_to_its_parameters_when_the_network_holds_others(
+    transitions,
+):
+    torch.manual_seed(0)
+    model = make_srl_model(VECTOR)
+    reference, ours = torchrl_dqn(model), make_dqn_loss(model)
+    td = transitions(8, VECTOR)
+    ours(td.clone())
+    # The model's modules now hold new Parameter objects; both losses keep computing with
+    # value_network_params (the ones an optimiser built before holds).
+    fresh = copy.deepcopy(make_srl_model(VECTOR).state_dict())
+    model.load_state_dict(fresh, assign=True)
+    assert_same(reference, ours, td, list(reference.value_network_params.values(True, True)))
+
+
+def test_double_dqn_loss_keeps_dqn_loss_keys_and_options(transitions):
+    model = make_srl_model(VECTOR)
+    dqn = DoubleDQNLoss(model.q_network, action_space=model.action_spec, loss_function="l1")
+    dqn.make_value_estimator(gamma=0.5)
+    dqn.set_keys(priority="my_priority", reward="r")
+    td = transitions(8, VECTOR)
+    td["next", "r"] = td["next", "reward"] * 2
+    out = dqn(td)
+    assert set(out.keys()) == {"loss"} and "my_priority" in td.keys()
+    assert ("next", "r") in dqn.in_keys
+    assert dqn.double_dqn and dqn.delay_value
