@@ -196,6 +196,11 @@ class ReuseEmbedding(TensorDictModuleBase):
         )
 
     def _parameter_set(self) -> str:
+        # The first slot settles the usual cases (a target copy: "other") in one read.
+        module, name, live = self._slots[0]
+        first = _attribute(module, name)
+        if first is not live and (torch.compiler.is_compiling() or not _same_memory(first, live)):
+            return "other"
         current = [_attribute(module, name) for module, name, _ in self._slots]
         if all(c is live for c, (_, _, live) in zip(current, self._slots, strict=True)):
             return "live"

@@ -119,8 +119,8 @@ class DoubleDQNLoss(DQNLoss):
         self.__dict__["_online"] = _Holding(self.value_network)
         self.__dict__["_target"] = _Holding(self.target_value_network)
         # The online and target passes read action values only.
-        self.__dict__["_online_values"] = _action_value_network(self.value_network)
-        self.__dict__["_target_values"] = _action_value_network(self.target_value_network)
+        self.__dict__["_online_values"] = _action_value_modules(self.value_network)
+        self.__dict__["_target_values"] = _action_value_modules(self.target_value_network)
         self.register_load_state_dict_post_hook(lambda module, _: module._forget_leaves())
 
     def _make_target_network(self) -> nn.Module:
@@ -156,7 +156,7 @@ class DoubleDQNLoss(DQNLoss):
         keys = self.tensor_keys
         td = tensordict.copy()
         with self._online_network():
-            self._online_values(td)
+            _run(self._online_values, td)
             pred_val = _select_action_value(
                 self.action_space, tensordict.get(keys.action), td.get(keys.action_value)
             )
@@ -165,7 +165,7 @@ class DoubleDQNLoss(DQNLoss):
                 choice = self.value_network(following.copy())
         with torch.no_grad():
             self._bind_target()
-            next_pred_val = self._target_values(following.copy()).get(keys.action_value)
+            next_pred_val = _run(self._target_values, following.copy()).get(keys.action_value)
             next_value = _select_action_value(
                 self.action_space, choice.get(keys.action), next_pred_val, keepdim=True
             )
@@ -184,10 +184,12 @@ class DoubleDQNLoss(DQNLoss):
         return td_out
 
 
-def _action_value_network(network: nn.Module) -> nn.Module:
-    """``network`` without its final ``QValueModule``, if it ends in one (the usual DQN layout)
-    that has no action mask: a pass that only reads the action values then skips the argmax and
-    the action encoding. (With a mask, the QValueModule rewrites the masked values.)
+def _action_value_modules(network: nn.Module) -> tuple[nn.Module, ...]:
+    """The modules of ``network`` up to the action values: all but its final ``QValueModule``
+    when it is a sequence ending in one without an action mask (the usual DQN layout), else
+    ``network`` itself. A pass that only reads the action values then skips the argmax and the
+    action encoding (and the sequence's own bookkeeping). With a mask, the QValueModule
+    rewrites the masked values, so it stays.
     """
     if (
         isinstance(network, TensorDictSequential)
@@ -195,5 +197,11 @@ def _action_value_network(network: nn.Module) -> nn.Module:
         and isinstance(network.module[-1], QValueModule)
         and network.module[-1].action_mask_key is None
     ):
-        return TensorDictSequential(*network.module[:-1])
-    return network
+        return tuple(network.module[:-1])
+    return (network,)
+
+
+def _run(modules: tuple[nn.Module, ...], tensordict: TensorDictBase) -> TensorDictBase:
+    for module in modules:
+        tensordict = module(tensordict)
+    return tensordict
