@@ -3,9 +3,9 @@
 TorchRL's ``DQNLoss(double_dqn=True)`` evaluates the value network three times per batch, each
 inside ``TensorDictParams.to_module``: with ``value_network_params`` on s_t, with their detached
 ``.data`` on s_t+1 (the action choice) and with ``target_value_network_params`` on s_t+1. On this
-model a swap in and out costs about as much as a small layer's forward (the encoder tree has
-~30 parameter slots), and the three swaps were most of the gap to plain PyTorch. Two of them
-are redundant:
+model (26 parameter slots in a tree of ~30 modules) one swap in and out measured 0.1-0.4 ms
+on the shared VM, against ~10 ms for the whole plain-PyTorch update. Two of them are
+redundant:
 
 - ``value_network_params`` *are* the value network's own ``nn.Parameter`` objects
   (``from_module(as_module=True)``), so swapping them in changes nothing: the network is called
@@ -18,7 +18,9 @@ The target network is a real module: a copy of the value network whose parameter
 very tensors of ``target_value_network_params`` (bound once, re-bound after ``_apply`` or
 ``load_state_dict``). ``HardUpdate``/``SoftUpdate`` and ``load_state_dict`` write into those
 tensors in place, so the copy always computes with the current target parameters, and no swap
-is needed. Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
+is needed. The online and target passes only read action values, so they run the network
+without its final ``QValueModule`` (when it has no action mask); the action choice runs all
+of it. Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
 (``make_value_estimator(gamma=...)``), ``loss_function``, ``reduction``, prioritised weights,
 the ``td_error`` priority written into the input, the ``"loss"`` output.
 
