@@ -8,13 +8,14 @@
   so that every SRL loss reads both and none re-runs the encoder.
 - :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: inside
   :func:`reusing_embeddings` it reuses a precomputed embedding where re-encoding would give the
-  same value and gradient; everywhere else (acting, evaluation) it encodes. DQNLoss
-  evaluates its value network three times: online on s_t (reused: the RL gradient reaches the
-  encoder through the shared embedding), with detached online parameters on s_t+1 (double-DQN
-  action choice: the next embedding is reused detached) and with the target parameters on s_t+1
-  (re-encoded with the target encoder). So the TD target uses the target encoder and never
-  carries gradient through ``("next", "embedding")`` (the pitfall of feeding a grad-carrying
-  next embedding to DQN's value estimator).
+  same value and gradient; everywhere else (acting, evaluation) it encodes. Double DQN evaluates
+  its value network three times: online on s_t (reused: the RL gradient reaches the encoder
+  through the shared embedding), online on s_t+1 without gradient (the action choice: the next
+  embedding is reused, under ``no_grad`` in :class:`~torchrl_srl.objectives.DoubleDQNLoss`,
+  detached with TorchRL's ``DQNLoss``, which swaps in detached parameters) and with the target
+  parameters on s_t+1 (re-encoded with the target encoder). So the TD target uses the target
+  encoder and never carries gradient through ``("next", "embedding")`` (the pitfall of feeding a
+  grad-carrying next embedding to DQN's value estimator).
 """
 
 from __future__ import annotations
@@ -196,7 +197,7 @@ class ReuseEmbedding(TensorDictModuleBase):
     Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
 
     - its own registered ``nn.Parameter`` objects ("live"): the embedding is reused as is, so a
-      gradient reaches the encoder through it;
+      gradient reaches the encoder through it (none under ``torch.no_grad()``);
     - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
       ``.data`` copies other TorchRL losses use to block gradients): reused **detached**, which
       equals re-encoding with detached parameters in value and in gradient (none). Not checked
@@ -219,7 +220,12 @@ class ReuseEmbedding(TensorDictModuleBase):
         )
 
     def _parameter_set(self) -> str:
-        current = [getattr(module, name) for module, name, _ in self._slots]
+        # The first slot settles the usual cases (a target copy: "other") in one read.
+        module, name, live = self._slots[0]
+        first = _attribute(module, name)
+        if first is not live and (torch.compiler.is_compiling() or not _same_memory(first, live)):
+            return "other"
+        current = [_attribute(module, name) for module, name, _ in self._slots]
         if all(c is live for c, (_, _, live) in zip(current, self._slots, strict=True)):
             return "live"
         if not torch.compiler.is_compiling() and all(
@@ -230,14 +236,27 @@ class ReuseEmbedding(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.out_keys[0]
-        if _REUSING.get() and key in tensordict.keys(True):
+        embedding = tensordict.get(key, None) if _REUSING.get() else None
+        if embedding is not None:
             parameter_set = self._parameter_set()
             if parameter_set == "live":
                 return tensordict
             if parameter_set == "detached":
-                tensordict.set(key, tensordict.get(key).detach())
+                tensordict.set(key, embedding.detach())
                 return tensordict
-        return self.encoder(tensordict)
+        # The encoder's own forward, without a second module call.
+        tensordict.set(key, self.encoder.embed(self.encoder.read(tensordict)))
+        return tensordict
+
+
+def _attribute(module: nn.Module, name: str) -> torch.Tensor:
+    """``getattr(module, name)`` for a parameter slot, reading the dicts (skips __getattr__)."""
+    value = module._parameters.get(name)
+    if value is None:
+        value = module._buffers.get(name)
+        if value is None:
+            value = module.__dict__.get(name)
+    return value
 
 
 def _same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:
