@@ -80,3 +80,15 @@ def test_unknown_method_and_bad_settings_are_named():
         Updater(model, "rl", target_update_interval=0)
     with pytest.raises(ValueError, match="needs at least one SRL term"):
         Updater(model, "sim")
+
+
+def test_losses_learn_from_scaled_rewards_while_replay_keeps_eq_12(replay):
+    stored = replay[:]["next", "reward"].clone()
+    updater = Updater(make_srl_model(MODALITIES), "rl", reward_scale=0.05)
+    torch.manual_seed(3)
+    batch = updater.sample(replay, 32)
+    torch.testing.assert_close(batch["next", "reward"], stored[batch["index"]] * 0.05)
+    updater.run(replay, 2, 16)
+    torch.testing.assert_close(replay[:]["next", "reward"], stored)  # storage untouched
+    with pytest.raises(ValueError, match="reward_scale"):
+        Updater(make_srl_model(MODALITIES), "rl", reward_scale=0.0)

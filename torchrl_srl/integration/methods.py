@@ -51,6 +51,8 @@ class Updater:
             phases, so that pre-drawn experiences stay bounded in memory.
         trainable: ``"all"`` or ``"q_head"`` (the representation fixed: only the RL decoder
             learns, §V "SR fixed").
+        reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample` applies
+            it); what the replay buffer stores, and every logged reward, stays unscaled.
     """
 
     def __init__(
@@ -70,6 +72,7 @@ class Updater:
         target_update_interval: int = 500,
         alt_phase_updates: int = 256,
         trainable: str = "all",
+        reward_scale: float = 1.0,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}: expected one of {METHODS}")
@@ -83,6 +86,8 @@ class Updater:
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
+        if not reward_scale > 0:
+            raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
         if qfix_coef < 0 or srl_coef < 0:
             raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
         self.model = model
@@ -100,7 +105,9 @@ class Updater:
             target_update_interval=target_update_interval,
             alt_phase_updates=alt_phase_updates,
             trainable=trainable,
+            reward_scale=reward_scale,
         )
+        self.reward_scale = float(reward_scale)
         self.alt_phase_updates = alt_phase_updates
         self.max_grad_norm = max_grad_norm
         self.dqn = make_dqn_loss(model, gamma=gamma)
@@ -182,6 +189,13 @@ class Updater:
         return clone
 
     # -- updates ------------------------------------------------------------------------------
+    def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
+        """``num_experiences`` from replay, with the rewards the losses learn from."""
+        batch = replay_buffer.sample(num_experiences)
+        if self.reward_scale != 1.0:
+            batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
+        return batch
+
     def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
         """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries."""
         losses = loss_module(batch)
@@ -225,7 +239,7 @@ class Updater:
             remaining = num_updates
             while remaining > 0:
                 phase = min(remaining, self.alt_phase_updates)
-                experiences = replay_buffer.sample(phase * batch_size)
+                experiences = self.sample(replay_buffer, phase * batch_size)
                 batches = self.srl_phase(experiences, batch_size, metrics)
                 self.rl_phase(batches, metrics)
                 remaining -= phase
@@ -237,7 +251,7 @@ class Updater:
                 "srl_rl": self.sim_loss,
             }[self.method]
             for _ in range(num_updates):
-                self.step(loss_module, replay_buffer.sample(batch_size), metrics)
+                self.step(loss_module, self.sample(replay_buffer, batch_size), metrics)
                 if self.method in ("rl", "sim", "srl_rl"):
                     self.target_updater.step()
         return {key: torch.stack(values).mean().item() for key, values in metrics.items()}

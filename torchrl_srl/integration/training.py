@@ -26,7 +26,6 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.envs import RewardScaling
 from torchrl.record.loggers import TensorboardLogger
 from tqdm import tqdm
 
@@ -182,14 +181,12 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         target_update_interval=cfg.rl.target_update_interval,
         alt_phase_updates=cfg.srl.alt_phase_updates,
         trainable="q_head" if cfg.init.fixed_representation else "all",
+        # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
+        reward_scale=cfg.rl.reward_scale,
     )
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(
-        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device),
-        # The learner sees rewards times rl.reward_scale (stored and logged rewards stay eq. 12).
-        transform=None
-        if cfg.rl.reward_scale == 1
-        else RewardScaling(loc=0.0, scale=cfg.rl.reward_scale, in_keys=[("next", "reward")]),
+        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device)
     )
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     evaluator = Evaluator(
@@ -303,15 +300,15 @@ def _present_terms(names, model) -> list[str]:
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:
-    batches = [replay_buffer.sample(cfg.buffer.batch_size) for _ in range(8)]
+    batches = [updater.sample(replay_buffer, cfg.buffer.batch_size) for _ in range(8)]
     if coefs is None and updater.sim_loss.terms:
         chosen = calibrate_coefficients(updater.sim_loss, batches, printer=log.info)
         updater.set_coefs(chosen)
         for name, value in chosen.items():
             logger.log_scalar(f"calibration/c_{name}", value, step=step)
     if qfix_auto:
-        experiences = replay_buffer.sample(
-            min(cfg.srl.alt_phase_updates, 64) * cfg.buffer.batch_size
+        experiences = updater.sample(
+            replay_buffer, min(cfg.srl.alt_phase_updates, 64) * cfg.buffer.batch_size
         )
         qfix_coef, rl_norm, qfix_norm = calibrate_qfix_coef(
             updater, experiences, cfg.buffer.batch_size
