@@ -30,6 +30,7 @@ from torchrl_srl.envs.constants import (
     TRACK_KEY,
     TRACK_POS_KEY,
 )
+from torchrl_srl.envs.fastpath import CompleteStepMixin
 from torchrl_srl.envs.procedural import dynamics
 from torchrl_srl.envs.procedural.camera import Camera
 from torchrl_srl.envs.procedural.dynamics import CarParams, CarState
@@ -44,7 +45,7 @@ from torchrl_srl.envs.specs import (
 )
 
 
-class ProceduralRacingEnv(EnvBase):
+class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     """B cars racing (independently, no collisions) on one track, with the paper's three sensors.
 
     Args:
@@ -85,6 +86,20 @@ class ProceduralRacingEnv(EnvBase):
     # without this flag EnvBase's metaclass would wrap the env in a FrameSkipTransform that
     # repeats every step frame_skip times.
     _has_frame_skip = True
+
+    # The per-car simulation state, reassigned a dozen times a step: set as plain attributes,
+    # past nn.Module's __setattr__ (EnvBase is a Module; its checks cost ~8 us a set, ~0.1 ms
+    # a step). None of these is a parameter, buffer or submodule.
+    _SIM_STATE = frozenset(
+        {"_car", "_index", "_s", "_progress", "_elapsed", "_steps", "_on_road", "_angle"}
+        | {"_last_obs"}
+    )
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in self._SIM_STATE:
+            object.__setattr__(self, name, value)
+        else:
+            super().__setattr__(name, value)
 
     def __init__(
         self,
@@ -214,9 +229,14 @@ class ProceduralRacingEnv(EnvBase):
             self._angle, self._car.speed_mps, self._elapsed, self._progress >= length
         )
         truncated = self.rules.truncated(self._steps)
-        out.set("terminated", terminated.unsqueeze(-1))
-        out.set("truncated", truncated.unsqueeze(-1))
-        out.set("done", (terminated | truncated).unsqueeze(-1))
+        # Reward and every done flag at their specs' shapes and dtypes: what CompleteStepMixin
+        # needs to skip EnvBase's completion pass (tests/envs/procedural pin the step's output
+        # against the specs with check_env_specs).
+        out._tensordict.update(
+            terminated=terminated.unsqueeze(-1),
+            truncated=truncated.unsqueeze(-1),
+            done=(terminated | truncated).unsqueeze(-1),
+        )
         return out
 
     def _start_episodes(self, mask: torch.Tensor | None) -> None:
@@ -335,12 +355,15 @@ class ProceduralRacingEnv(EnvBase):
             obs[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
         return obs
 
-    def _tensordict(self, obs: dict[NestedKey, torch.Tensor], **extra) -> TensorDictBase:
+    def _tensordict(self, obs: dict[NestedKey, torch.Tensor], **extra) -> TensorDict:
+        # _new_unsafe: the entries are the specs' keys, shapes and dtypes on the env's device by
+        # construction, so the public constructor's per-entry checks are skipped.
+        batch, device = self.batch_size, self.device
         state = {key[1]: value for key, value in obs.items() if isinstance(key, tuple)}
         out = {key: value for key, value in obs.items() if not isinstance(key, tuple)}
-        return TensorDict(
-            {**out, STATE_KEY: state, **extra}, batch_size=self.batch_size, device=self.device
-        )
+        out[STATE_KEY] = TensorDict._new_unsafe(state, batch_size=batch, device=device)
+        out.update(extra)
+        return TensorDict._new_unsafe(out, batch_size=batch, device=device)
 
 
 def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
