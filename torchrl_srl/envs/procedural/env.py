@@ -135,9 +135,13 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         n = batch[0]
         dev = self.device
         self._n = n
-        self._lookahead_steps = torch.tensor(
-            [round(m / self.track.spacing_m) for m in CURVATURE_LOOKAHEAD_M], device=dev
-        )
+        steps = [round(m / self.track.spacing_m) for m in CURVATURE_LOOKAHEAD_M]
+        self._lookahead_steps = torch.tensor(steps, device=dev)
+        # Curvature (float32, as observed) by centre-line sample, continued past the end of the
+        # lap by the longest look-ahead, so that sample + look-ahead needs no wrap-around.
+        samples = self.track.centre.shape[0]
+        wrapped = torch.arange(samples + max(steps), device=dev) % samples
+        self._curvature = self.track.centre[wrapped, 4].to(torch.float32)
         self._generator = torch.Generator(device=dev)
         self._generator.manual_seed(int(torch.randint(0, 2**62, ()).item()))
         zeros = torch.zeros(n, dtype=torch.float64, device=dev)
@@ -338,18 +342,17 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     def _sensors(self, car, index, s, track_pos, angle, on_road) -> dict[NestedKey, torch.Tensor]:
         """Observation entries (flat keys) of the cars in ``car`` from their track coordinates."""
         f32 = torch.float32
-        track = self.track
-        curvature = track.centre[
-            (index.unsqueeze(-1) + self._lookahead_steps) % track.centre.shape[0], 4
-        ]
+        # The (B, 1) ground-truth entries, converted to float32 in one go.
+        truth = torch.stack([track_pos, angle, car.speed_mps, s]).to(f32).unsqueeze(-1)
+        track_pos_t, angle_t, speed_t, distance_t = truth.unbind(0)
         obs = {
             TRACK_KEY: self.range_finders(car.x, car.y, car.heading, index, on_road).to(f32),
             CAR_KEY: torch.cat([car.speed_mps.unsqueeze(-1), car.wheel_spin_radps], -1).to(f32),
-            TRACK_POS_KEY: track_pos.to(f32).unsqueeze(-1),
-            ANGLE_KEY: angle.to(f32).unsqueeze(-1),
-            SPEED_KEY: car.speed_mps.to(f32).unsqueeze(-1),
-            DISTANCE_KEY: s.to(f32).unsqueeze(-1),
-            CURVATURE_KEY: curvature.to(f32),
+            TRACK_POS_KEY: track_pos_t,
+            ANGLE_KEY: angle_t,
+            SPEED_KEY: speed_t,
+            DISTANCE_KEY: distance_t,
+            CURVATURE_KEY: self._curvature[index.unsqueeze(-1) + self._lookahead_steps],
         }
         if self.camera is not None:
             obs[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
