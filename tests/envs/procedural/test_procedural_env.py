@@ -4,8 +4,9 @@ import math
 
 import pytest
 import torch
-from tensordict import TensorDict
-from torchrl.envs.utils import check_env_specs
+from tensordict import TensorDict, is_tensor_collection
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import _StepMDP, check_env_specs
 
 from torchrl_srl.envs import ProceduralRacingEnv, TerminationRules
 from torchrl_srl.envs.constants import (
@@ -250,3 +251,39 @@ def test_maybe_reset_gives_what_torchrl_generic_reset_merge_gives(pixels):
             assert torch.equal(fast[key], generic[key]), (step, key)
         tds = results
     assert envs[0]._steps.max() > envs[0]._steps.min()  # some cars were reset, some not
+
+
+def test_step_output_is_complete_and_step_mdp_matches_torchrls():
+    # CompleteStepMixin skips EnvBase's completion pass and replaces its step_mdp: both must be
+    # what TorchRL's own would give, through episode ends and partial resets.
+    env = ProceduralRacingEnv(
+        "track1", batch_size=4, pixels=False, rules=TerminationRules(max_episode_steps=7)
+    )
+    env.set_seed(0)
+    reference = _StepMDP(env, exclude_action=False)
+    generator = torch.Generator().manual_seed(0)
+    td, dones = env.reset(), 0
+    for _ in range(20):
+        td.set("action", torch.randint(0, 6, (4,), generator=generator))
+        td.set(("state", "probe"), torch.zeros(4, 2))  # a nested extra, carried over
+        stepped = env.step(td)
+        out = stepped["next"]
+        completed = EnvBase._step_proc_data(env, out.copy())
+        assert set(completed.keys(True, True)) == set(out.keys(True, True))
+        for key in out.keys(True, True):
+            assert completed.get(key) is out.get(key), key
+        for key, spec in env.full_done_spec.items():
+            assert out[key].shape == spec.shape and out[key].dtype == spec.dtype
+        assert out["reward"].shape == env.reward_spec.shape
+        assert out["reward"].dtype == env.reward_spec.dtype
+        expected = reference(stepped)
+        td = env._step_mdp(stepped)
+        assert set(td.keys(True, True)) == set(expected.keys(True, True))
+        for key in expected.keys(True, True):
+            assert td.get(key) is expected.get(key), key
+        for key in td.keys(True):
+            assert is_tensor_collection(td.get(key)) == is_tensor_collection(expected.get(key))
+        assert td["state"] is not stepped["state"] and td["state"] is not out["state"]
+        dones += int(td["done"].sum())
+        td = env.maybe_reset(td)
+    assert dones > 0

@@ -91,8 +91,17 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     # past nn.Module's __setattr__ (EnvBase is a Module; its checks cost ~8 us a set, ~0.1 ms
     # a step). None of these is a parameter, buffer or submodule.
     _SIM_STATE = frozenset(
-        {"_car", "_index", "_s", "_progress", "_elapsed", "_steps", "_on_road", "_angle"}
-        | {"_last_obs"}
+        {
+            "_car",
+            "_index",
+            "_s",
+            "_progress",
+            "_elapsed",
+            "_steps",
+            "_on_road",
+            "_angle",
+            "_last_obs",
+        }
     )
 
     def __setattr__(self, name: str, value) -> None:
