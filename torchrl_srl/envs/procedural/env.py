@@ -30,6 +30,7 @@ from torchrl_srl.envs.constants import (
     TRACK_KEY,
     TRACK_POS_KEY,
 )
+from torchrl_srl.envs.fastpath import CompleteStepMixin
 from torchrl_srl.envs.procedural import dynamics
 from torchrl_srl.envs.procedural.camera import Camera
 from torchrl_srl.envs.procedural.dynamics import CarParams, CarState
@@ -44,7 +45,7 @@ from torchrl_srl.envs.specs import (
 )
 
 
-class ProceduralRacingEnv(EnvBase):
+class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     """B cars racing (independently, no collisions) on one track, with the paper's three sensors.
 
     Args:
@@ -86,6 +87,29 @@ class ProceduralRacingEnv(EnvBase):
     # repeats every step frame_skip times.
     _has_frame_skip = True
 
+    # The per-car simulation state, reassigned a dozen times a step: set as plain attributes,
+    # past nn.Module's __setattr__ (EnvBase is a Module; its checks cost ~8 us a set, ~0.1 ms
+    # a step). None of these is a parameter, buffer or submodule.
+    _SIM_STATE = frozenset(
+        {
+            "_car",
+            "_index",
+            "_s",
+            "_progress",
+            "_elapsed",
+            "_steps",
+            "_on_road",
+            "_angle",
+            "_last_obs",
+        }
+    )
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in self._SIM_STATE:
+            object.__setattr__(self, name, value)
+        else:
+            super().__setattr__(name, value)
+
     def __init__(
         self,
         track: str | TrackLayout | Track = "track1",
@@ -120,9 +144,13 @@ class ProceduralRacingEnv(EnvBase):
         n = batch[0]
         dev = self.device
         self._n = n
-        self._lookahead_steps = torch.tensor(
-            [round(m / self.track.spacing_m) for m in CURVATURE_LOOKAHEAD_M], device=dev
-        )
+        steps = [round(m / self.track.spacing_m) for m in CURVATURE_LOOKAHEAD_M]
+        self._lookahead_steps = torch.tensor(steps, device=dev)
+        # Curvature (float32, as observed) by centre-line sample, continued past the end of the
+        # lap by the longest look-ahead, so that sample + look-ahead needs no wrap-around.
+        samples = self.track.centre.shape[0]
+        wrapped = torch.arange(samples + max(steps), device=dev) % samples
+        self._curvature = self.track.centre[wrapped, 4].to(torch.float32)
         self._generator = torch.Generator(device=dev)
         self._generator.manual_seed(int(torch.randint(0, 2**62, ()).item()))
         zeros = torch.zeros(n, dtype=torch.float64, device=dev)
@@ -214,9 +242,14 @@ class ProceduralRacingEnv(EnvBase):
             self._angle, self._car.speed_mps, self._elapsed, self._progress >= length
         )
         truncated = self.rules.truncated(self._steps)
-        out.set("terminated", terminated.unsqueeze(-1))
-        out.set("truncated", truncated.unsqueeze(-1))
-        out.set("done", (terminated | truncated).unsqueeze(-1))
+        # Reward and every done flag at their specs' shapes and dtypes: what CompleteStepMixin
+        # needs to skip EnvBase's completion pass (tests/envs/procedural pin the step's output
+        # against the specs with check_env_specs).
+        out._tensordict.update(
+            terminated=terminated.unsqueeze(-1),
+            truncated=truncated.unsqueeze(-1),
+            done=(terminated | truncated).unsqueeze(-1),
+        )
         return out
 
     def _start_episodes(self, mask: torch.Tensor | None) -> None:
@@ -318,29 +351,31 @@ class ProceduralRacingEnv(EnvBase):
     def _sensors(self, car, index, s, track_pos, angle, on_road) -> dict[NestedKey, torch.Tensor]:
         """Observation entries (flat keys) of the cars in ``car`` from their track coordinates."""
         f32 = torch.float32
-        track = self.track
-        curvature = track.centre[
-            (index.unsqueeze(-1) + self._lookahead_steps) % track.centre.shape[0], 4
-        ]
+        # The (B, 1) ground-truth entries, converted to float32 in one go.
+        truth = torch.stack([track_pos, angle, car.speed_mps, s]).to(f32).unsqueeze(-1)
+        track_pos_t, angle_t, speed_t, distance_t = truth.unbind(0)
         obs = {
             TRACK_KEY: self.range_finders(car.x, car.y, car.heading, index, on_road).to(f32),
             CAR_KEY: torch.cat([car.speed_mps.unsqueeze(-1), car.wheel_spin_radps], -1).to(f32),
-            TRACK_POS_KEY: track_pos.to(f32).unsqueeze(-1),
-            ANGLE_KEY: angle.to(f32).unsqueeze(-1),
-            SPEED_KEY: car.speed_mps.to(f32).unsqueeze(-1),
-            DISTANCE_KEY: s.to(f32).unsqueeze(-1),
-            CURVATURE_KEY: curvature.to(f32),
+            TRACK_POS_KEY: track_pos_t,
+            ANGLE_KEY: angle_t,
+            SPEED_KEY: speed_t,
+            DISTANCE_KEY: distance_t,
+            CURVATURE_KEY: self._curvature[index.unsqueeze(-1) + self._lookahead_steps],
         }
         if self.camera is not None:
             obs[PIXELS_KEY] = self.camera.render(car.x, car.y, car.heading, index)
         return obs
 
-    def _tensordict(self, obs: dict[NestedKey, torch.Tensor], **extra) -> TensorDictBase:
+    def _tensordict(self, obs: dict[NestedKey, torch.Tensor], **extra) -> TensorDict:
+        # _new_unsafe: the entries are the specs' keys, shapes and dtypes on the env's device by
+        # construction, so the public constructor's per-entry checks are skipped.
+        batch, device = self.batch_size, self.device
         state = {key[1]: value for key, value in obs.items() if isinstance(key, tuple)}
         out = {key: value for key, value in obs.items() if not isinstance(key, tuple)}
-        return TensorDict(
-            {**out, STATE_KEY: state, **extra}, batch_size=self.batch_size, device=self.device
-        )
+        out[STATE_KEY] = TensorDict._new_unsafe(state, batch_size=batch, device=device)
+        out.update(extra)
+        return TensorDict._new_unsafe(out, batch_size=batch, device=device)
 
 
 def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
