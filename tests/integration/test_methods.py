@@ -7,16 +7,10 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.integration.methods import Updater
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.objectives import PAPER_TERMS
 
 MODALITIES = ("track", "car")
-TERMS = [
-    "autoencoding_track",
-    "reward_prediction",
-    "slowness",
-    "diversity",
-    "inverse_dynamics",
-    "forward_dynamics",
-]
+TERMS = [t for t in PAPER_TERMS if t != "autoencoding_pixels"]  # every term the vectors have
 
 
 @pytest.fixture(scope="module")
