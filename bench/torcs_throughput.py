@@ -5,7 +5,9 @@
 
 Measured in one run, each the median of ``--repeats`` timings (interleaved):
 - ``torcs``: ``TorcsEnv.rollout`` with the scripted lane-keeping policy; time spent in resets is
-  taken out (resets are reported on their own line);
+  taken out (resets are reported on their own line); ``torcs_torchrl_loop`` is the same through
+  TorchRL's own ``EnvBase.rollout`` loop (which keeps every step's tensordict until it stacks
+  them: see ``torchrl_srl.envs.fastpath``), printed on its own line;
 - ``raw``: the same bridge round trips (same socket, parser and process) without EnvBase;
 - ``noop_envbase``: an ``EnvBase`` with TorcsEnv's specs whose step does nothing but hand out new
   tensordicts of zeros (no tensor made), through TorchRL's own step machinery, rolled out with
@@ -37,7 +39,7 @@ from tensordict import TensorDict
 from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
 
 from torchrl_srl.envs.actions import ACTION_TABLE
-from torchrl_srl.envs.fastpath import CompleteStepMixin
+from torchrl_srl.envs.fastpath import CompleteStepMixin, _Recording
 from torchrl_srl.envs.torcs import TorcsEnv, protocol
 from torchrl_srl.envs.torcs.scripted import LaneKeepingPolicy
 
@@ -125,8 +127,8 @@ class CallTimer:
 
 
 def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int, acts: CallTimer) -> None:
-    """Where a step's wall time goes: rollout's loop spelled out (policy, ``step``,
-    ``step_mdp``, ``maybe_reset``, then the final stack), each part's best and median over
+    """Where a step's wall time goes: TorcsEnv.rollout's loop spelled out (policy, ``step``,
+    ``step_mdp``, ``maybe_reset``, the recording's copy), each part's best and median over
     ``repeats`` loops of ``steps`` steps; ``env._step`` split into the bridge round trip
     (``link.act``, TORCS's simulation included) and its own work."""
     clock = time.perf_counter
@@ -135,9 +137,9 @@ def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int, acts: CallTi
     parts = {}
     for _ in range(repeats):
         td = env.reset()
+        recording = _Recording(steps, td.ndim)
         inner.seconds = acts.seconds = 0.0
-        sums = dict.fromkeys(("policy", "step", "step_mdp", "maybe_reset"), 0.0)
-        kept = []
+        sums = dict.fromkeys(("policy", "step", "step_mdp", "maybe_reset", "record"), 0.0)
         for _ in range(steps):
             t0 = clock()
             td.update(policy(td))
@@ -148,14 +150,13 @@ def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int, acts: CallTi
             t3 = clock()
             td = env.maybe_reset(td)
             t4 = clock()
-            kept.append(stepped)
+            recording.add(stepped)
+            t5 = clock()
             sums["policy"] += t1 - t0
             sums["step"] += t2 - t1
             sums["step_mdp"] += t3 - t2
             sums["maybe_reset"] += t4 - t3
-        t5 = clock()
-        torch.stack(kept)
-        sums["stack"] = clock() - t5
+            sums["record"] += t5 - t4
         sums["step"] -= inner.seconds  # EnvBase.step's own part
         sums["_step own"] = inner.seconds - acts.seconds
         sums["link.act"] = acts.seconds
@@ -203,8 +204,9 @@ def main() -> None:
         "--gc-freeze",
         action="store_true",
         help="gc.freeze() once set up: the cyclic garbage collector then no longer walks the "
-        "~340k objects of the imports (torch, torchrl, ...) in its full collections, which a "
-        "long rollout's per-step tensordicts trigger",
+        "~340k objects of the imports (torch, torchrl, ...) in its full collections, which the "
+        "per-step tensordicts TorchRL's rollout loop keeps trigger (the noop and "
+        "torcs_torchrl_loop lines)",
     )
     parser.add_argument(
         "--breakdown",
@@ -244,6 +246,9 @@ def main() -> None:
         "noop_fast": rollout(fast_noop),
         "raw": lambda: raw_round_trips(env, args.steps, policy),
         "torcs": rollout(env),
+        "torcs_torchrl_loop": lambda: EnvBase.rollout(
+            env, args.steps, policy, break_when_any_done=False
+        ),
     }
     wall = {name: [] for name in runs}
     cpu = {name: [] for name in runs}  # (this process, TORCS) CPU seconds per step
@@ -263,7 +268,7 @@ def main() -> None:
             # TORCS's CPU time only when the same process ran the whole time (no relaunch).
             same = pid is not None and env.torcs_pid == pid
             torcs_cpu = (process_cpu_s(pid) - torcs_cpu) / args.steps if same else float("nan")
-            cpu[name].append((own_cpu, torcs_cpu if name in ("raw", "torcs") else 0.0))
+            cpu[name].append((own_cpu, 0.0 if name.startswith("noop") else torcs_cpu))
             gc_s[name].append(collector.seconds / args.steps)
             if name == "torcs":
                 own_times.append((steps.seconds - acts.seconds) / args.steps)
@@ -274,7 +279,7 @@ def main() -> None:
         own = statistics.median(c[0] for c in cpu[name]) * 1e6
         torcs_cpu = statistics.median(c[1] for c in cpu[name]) * 1e6
         print(
-            f"{name:9s}: {statistics.median(wall[name]) * 1e6:6.1f} us/step wall "
+            f"{name:18s}: {statistics.median(wall[name]) * 1e6:6.1f} us/step wall "
             f"({statistics.median(gc_s[name]) * 1e6:5.1f} in the garbage collector), CPU "
             f"{own:6.1f} us this process + {torcs_cpu:5.1f} us TORCS "
             f"(CPU-bound rate {1e6 / (own + torcs_cpu):6.0f}/s)"

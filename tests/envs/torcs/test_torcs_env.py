@@ -101,6 +101,19 @@ def test_step_output_is_complete_and_step_mdp_matches_torchrls(make_env, named_s
     env.step(policy(td))
 
 
+@pytest.mark.parametrize("break_when_any_done", [False, True])
+def test_rollout_is_torchrls_on_the_same_drive(make_env, break_when_any_done):
+    # TORCS's physics is deterministic: the same actions from a fresh race give the same race.
+    env = make_env()
+    policy = LaneKeepingPolicy()
+    expected = EnvBase.rollout(env, 300, policy, break_when_any_done=break_when_any_done)
+    result = env.rollout(300, policy, break_when_any_done=break_when_any_done)
+    assert result.shape == expected.shape == (300,)
+    assert list(result.keys(True, True)) == list(expected.keys(True, True))
+    assert (result == expected).all()
+    assert result.names == expected.names == ["time"]
+
+
 def test_lane_keeping_completes_a_lap(make_env):
     env = make_env(rules=TerminationRules(max_episode_steps=None))
     rollout = env.rollout(5000, LaneKeepingPolicy(), break_when_any_done=True)

@@ -321,7 +321,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         return self._link.torcs.pid if self._link.torcs.alive() else None
 
     # --- tensordicts -----------------------------------------------------------------------------
-    # Built with TensorDict._new_unsafe from views of the step's receive buffer: the public
+    # Built with TensorDict._new_unsafe (nested=False: no value is a dict) from views of the step's receive buffer: the public
     # constructor's checks, and a tensor per value, cost more than the whole TORCS round trip
     # (bench/torcs_throughput.py). The entries are exactly the specs' keys, dtypes and shapes
     # (tests/envs/torcs/test_torcs_env.py checks that against EnvBase's own completion pass, which
@@ -350,10 +350,11 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
                 "curvature_ahead": curvature,
             },
             batch_size=unscalar,
+            nested=False,
         )
         if self._scr_slices is not None:
             scr = TensorDict._new_unsafe(
-                {name: scr[s] for name, s in self._scr_slices}, batch_size=unscalar
+                {name: scr[s] for name, s in self._scr_slices}, batch_size=unscalar, nested=False
             )
         entries = {
             TRACK_KEY: track,
@@ -374,7 +375,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             entries[PIXELS_KEY] = image.view(IMAGE_SIZE, IMAGE_SIZE, IMAGE_CHANNELS).permute(
                 2, 0, 1
             )
-        td = TensorDict._new_unsafe(entries, batch_size=unscalar)
+        td = TensorDict._new_unsafe(entries, batch_size=unscalar, nested=False)
         return td if self._cpu else td.to(self.device)
 
     def close(self, *, raise_if_closed: bool = True) -> None:
