@@ -13,12 +13,13 @@ Measured in one run, each the median of ``--repeats`` timings (interleaved):
   tensordicts of zeros (no tensor made), through TorchRL's own step machinery, rolled out with
   the same policy; ``noop_fast`` is the same env with the per-step fast paths TorcsEnv uses
   (``torchrl_srl.envs.fastpath.CompleteStepMixin``), printed on its own line.
-Each also gets its CPU time per step: this process's (``time.process_time``) and, for ``torcs``
-and ``raw``, TORCS's (``/proc/<pid>/stat``), with the rate that CPU time alone allows: in strict
+Each also gets its CPU time per step: this process's (``time.process_time``) and, for the lines
+that drive TORCS, TORCS's (``/proc/<pid>/stat``), with the rate that CPU time alone allows: in strict
 lockstep nothing overlaps, so on an idle machine the wall time per step approaches their sum
 (plus the loopback wake-ups), while on a loaded one the wall figures also hold other processes'
 time slices.
-``--breakdown`` adds where a step's wall time goes, part by part.
+``--breakdown`` adds where a step's wall time goes, part by part (timed after the lines above:
+its timers add their own cost, so the main figures are of the plain loop users run).
 Also: two TorcsEnv workers in a ``ParallelEnv`` and in a ``SerialEnv`` (total steps/s), and the
 time per reset (the next race in the same TORCS process, and a fresh TORCS launch).
 Last line: ``torcs=N raw=M noop_envbase=K`` (wall-clock steps/s).
@@ -126,13 +127,14 @@ class CallTimer:
             self.count += 1
 
 
-def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int, acts: CallTimer) -> None:
+def step_breakdown(env: TorcsEnv, policy, steps: int, repeats: int) -> None:
     """Where a step's wall time goes: TorcsEnv.rollout's loop spelled out (policy, ``step``,
     ``step_mdp``, ``maybe_reset``, the recording's copy), each part's best and median over
     ``repeats`` loops of ``steps`` steps; ``env._step`` split into the bridge round trip
-    (``link.act``, TORCS's simulation included) and its own work."""
+    (``link.act``, TORCS's simulation included) and its own work. The timers add their own cost
+    (~1 us per clock reading), so the parts add up to more than a plain rollout's step."""
     clock = time.perf_counter
-    inner = env._step  # the CallTimer: its seconds are _step's
+    inner, acts = CallTimer(env, "_step"), CallTimer(env._link, "act")
 
     parts = {}
     for _ in range(repeats):
@@ -225,11 +227,7 @@ def main() -> None:
 
     env = TorcsEnv(**kwargs)
     noop, fast_noop = NoopEnv(env), FastNoopEnv(env)
-    resets, steps, acts = (
-        CallTimer(env, "_reset"),
-        CallTimer(env, "_step"),
-        CallTimer(env._link, "act"),
-    )
+    resets = CallTimer(env, "_reset")  # called once per episode: its own cost is negligible
     for warm_up in (noop, fast_noop, env):
         warm_up.rollout(100, policy, break_when_any_done=False)
     print(f"objects tracked by the garbage collector: {len(gc.get_objects())}")
@@ -253,11 +251,10 @@ def main() -> None:
     wall = {name: [] for name in runs}
     cpu = {name: [] for name in runs}  # (this process, TORCS) CPU seconds per step
     gc_s = {name: [] for name in runs}
-    own_times = []
     # Interleaved, so that the VM's slow and fast phases hit all of them alike.
     for _ in range(args.repeats):
         for name, run in runs.items():
-            resets.seconds = resets.cpu_seconds = steps.seconds = acts.seconds = 0.0
+            resets.seconds = resets.cpu_seconds = 0.0
             collector.seconds = 0.0
             pid = env.torcs_pid
             torcs_cpu = process_cpu_s(pid) if pid is not None else 0.0
@@ -270,11 +267,7 @@ def main() -> None:
             torcs_cpu = (process_cpu_s(pid) - torcs_cpu) / args.steps if same else float("nan")
             cpu[name].append((own_cpu, 0.0 if name.startswith("noop") else torcs_cpu))
             gc_s[name].append(collector.seconds / args.steps)
-            if name == "torcs":
-                own_times.append((steps.seconds - acts.seconds) / args.steps)
     print(f"resets during the rollouts: {resets.count}, faults: {env.faults}")
-    own_us = statistics.median(own_times) * 1e6
-    print(f"TorcsEnv._step's own work (outside the bridge round trip): {own_us:.0f} us/step")
     for name in runs:
         own = statistics.median(c[0] for c in cpu[name]) * 1e6
         torcs_cpu = statistics.median(c[1] for c in cpu[name]) * 1e6
@@ -286,7 +279,7 @@ def main() -> None:
         )
 
     if args.breakdown:
-        step_breakdown(env, policy, 400, 30, acts)
+        step_breakdown(env, policy, 400, 30)
 
     next_race_s = timed(env.reset, args.resets)
     env.close()
