@@ -32,6 +32,16 @@ from torchrl.envs.utils import _make_compatible_policy, _terminated_or_truncated
 
 #: The smallest number of steps a recording allocates for at once (it doubles when full).
 _FIRST_CAPACITY = 64
+_DTYPE, _SHAPE = operator.attrgetter("dtype"), operator.attrgetter("shape")
+_REQUIRES_GRAD = operator.attrgetter("requires_grad")
+
+
+def _getter(keys: list):
+    """``items(container)`` -> the tuple of ``container[k]`` for ``keys`` (itemgetter's, also for
+    zero or one key)."""
+    if len(keys) > 1:
+        return operator.itemgetter(*keys)
+    return lambda container: tuple(container[k] for k in keys)
 
 
 class _NextRootPlan(NamedTuple):
@@ -258,6 +268,7 @@ class _Recording:
         self.groups: list[tuple[int, int, int]] = []
         self.first_single = 0
         self.checks: list[tuple] = []
+        self.kinds: list[list] = []
         self.in_plan_order = None
         self.buffers: list[torch.Tensor] = []
         self.listed: list[TensorDictBase] | None = None
@@ -365,22 +376,24 @@ class _Recording:
         self.first_single = start
         # What _sources checks, node by node in depth-first order: (parent slot, key, keys,
         # [(leaf key, shape, dtype)]); then it puts the leaves in the plan's order.
+        # What _sources checks: node by node in depth-first order (parent slot, key, keys, a
+        # getter of the node's leaves), then the leaves' types, dtypes, shapes and grad flags.
         self.checks = [
-            (parent, key, keys, [(name, v.shape, v.dtype) for s, name, v in found if s == slot])
+            (parent, key, keys, _getter([name for s, name, _ in found if s == slot]))
             for slot, (parent, key, keys, _, _, _) in enumerate(self.nodes)
         ]
         dfs = sorted(range(len(found)), key=lambda i: found[i][0])  # stable: node, then entry
-        picks = [dfs.index(i) for i in order]
-        if len(picks) > 1:
-            self.in_plan_order = operator.itemgetter(*picks)
-        else:  # itemgetter of one index gives the item, not a tuple
-            self.in_plan_order = lambda leaves: tuple(leaves[p] for p in picks)
+        self.kinds = [
+            [type(found[i][2]) for i in dfs],
+            [found[i][2].dtype for i in dfs],
+            [found[i][2].shape for i in dfs],
+        ]
+        self.in_plan_order = _getter([dfs.index(i) for i in order])
         return True
 
     def _sources(self, td: TensorDictBase) -> tuple[torch.Tensor, ...] | None:
         """The step's leaves in the plan's order, or None if its structure differs."""
-        found, nodes, tensor = [], [], torch.Tensor
-        add = found.append
+        found, nodes = [], []
         for parent, key, keys, leaves in self.checks:
             node = td if parent < 0 else nodes[parent].get(key)
             if type(node) is not TensorDict:
@@ -389,16 +402,15 @@ class _Recording:
             if entries.keys() != keys:
                 return None
             nodes.append(entries)
-            for name, shape, dtype in leaves:
-                value = entries[name]
-                if (
-                    type(value) is not tensor
-                    or value.dtype is not dtype
-                    or value.shape != shape
-                    or value.requires_grad
-                ):
-                    return None
-                add(value)
+            found.extend(leaves(entries))
+        types, dtypes, shapes = self.kinds
+        if (
+            list(map(type, found)) != types
+            or list(map(_DTYPE, found)) != dtypes
+            or list(map(_SHAPE, found)) != shapes
+            or any(map(_REQUIRES_GRAD, found))
+        ):
+            return None
         return self.in_plan_order(found)
 
     def _grow(self) -> None:
