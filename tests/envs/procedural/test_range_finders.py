@@ -4,13 +4,20 @@ import math
 
 import pytest
 import torch
-from conftest import RADIUS_M, STRAIGHT_M, WIDTH_M
 
 from torchrl_srl.envs.constants import TRACK_OFF_VALUE, TRACK_SENSOR_ANGLES_DEG
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
-HW = WIDTH_M / 2
 ANGLES = [math.radians(a) for a in TRACK_SENSOR_ANGLES_DEG]
+
+
+def _stadium_geometry(stadium):
+    """The conftest stadium's straight length, curve radius and half width (m), read from the
+    layout itself (importing conftest by name breaks when pytest collects other test folders
+    with a conftest of their own in the same run)."""
+    straight, curve = stadium.segments[0], stadium.segments[1]
+    assert straight.curvature == 0.0 and curve.curvature > 0.0
+    return straight.length_m, 1.0 / curve.curvature, stadium.width_m / 2
 
 
 def _readings(layout, distance_m, track_pos, angle=0.0):
@@ -31,40 +38,42 @@ def _ray_circle(px, py, ux, uy, radius):
 
 @pytest.mark.parametrize("track_pos", [0.0, 0.5, -0.3])
 def test_range_finders_are_exact_on_a_straight(stadium, track_pos):
+    straight_m, radius_m, hw = _stadium_geometry(stadium)
     # 100 m before the first curve; the car points along the track axis.
-    x0 = STRAIGHT_M - 100.0
-    d0 = track_pos * HW
+    x0 = straight_m - 100.0
+    d0 = track_pos * hw
     readings, _ = _readings(stadium, x0, track_pos)
     for angle, reading in zip(ANGLES, readings.tolist(), strict=True):
         if angle > 1e-9:  # left edge of the straight
-            expected = (HW - d0) / math.sin(angle)
+            expected = (hw - d0) / math.sin(angle)
         elif angle < -1e-9:  # right edge
-            expected = (HW + d0) / math.sin(-angle)
+            expected = (hw + d0) / math.sin(-angle)
         else:
             # Straight ahead: along the straight into the left-hand curve (centre at
-            # (STRAIGHT_M, RADIUS_M)), out through its outer edge of radius R + hw.
-            expected = STRAIGHT_M + math.sqrt((RADIUS_M + HW) ** 2 - (d0 - RADIUS_M) ** 2) - x0
+            # (straight_m, radius_m)), out through its outer edge of radius R + hw.
+            expected = straight_m + math.sqrt((radius_m + hw) ** 2 - (d0 - radius_m) ** 2) - x0
         if expected > 200.0:
             expected = 200.0
         # Beams that would leave the straight section are left to the curve test.
-        if abs(angle) < 1e-9 or (x0 + expected * math.cos(angle) < STRAIGHT_M):
+        if abs(angle) < 1e-9 or (x0 + expected * math.cos(angle) < straight_m):
             assert reading == pytest.approx(expected, rel=1e-5, abs=1e-4), angle
 
 
 @pytest.mark.parametrize("track_pos", [0.0, 0.4, -0.6])
 def test_range_finders_are_exact_in_a_constant_radius_curve(stadium, track_pos):
+    straight_m, radius_m, hw = _stadium_geometry(stadium)
     # Halfway round the first semicircle; place the circle's centre at the origin.
-    s = STRAIGHT_M + math.pi * RADIUS_M / 2
+    s = straight_m + math.pi * radius_m / 2
     readings, obs = _readings(stadium, s, track_pos)
-    rho = RADIUS_M - track_pos * HW  # left turn: positive d_c is towards the centre
+    rho = radius_m - track_pos * hw  # left turn: positive d_c is towards the centre
     # Car at (0, -rho) relative to the centre, heading +x (counter-clockwise tangent).
     px, py = 0.0, -rho
-    assert obs["state", "curvature_ahead"][0, 0].item() == pytest.approx(1 / RADIUS_M)
+    assert obs["state", "curvature_ahead"][0, 0].item() == pytest.approx(1 / radius_m)
     for angle, reading in zip(ANGLES, readings.tolist(), strict=True):
         ux, uy = math.cos(angle), math.sin(angle)
         hits = [
-            _ray_circle(px, py, ux, uy, RADIUS_M - HW),
-            _ray_circle(px, py, ux, uy, RADIUS_M + HW),
+            _ray_circle(px, py, ux, uy, radius_m - hw),
+            _ray_circle(px, py, ux, uy, radius_m + hw),
         ]
         expected = min(min(hits), 200.0)
         hit_y = py + expected * uy
