@@ -39,17 +39,24 @@ class RangeFinders:
             [math.radians(a) for a in angles_deg], dtype=torch.float64, device=track.device
         )
         self._offsets = torch.arange(track.edge_window, device=track.device)
-        # Edge pieces as one (9, P + window, 2) table (a, b, centre, radius, side, is_arc per
-        # piece and side), the first ``window`` pieces repeated at the end: no modulo needed.
+        # Edge pieces as one (10, P + window, 2) table, the first ``window`` pieces repeated at the
+        # end (no modulo needed). Per piece and side: start a, chord e = b - a, arc centre, -r^2,
+        # the arc's side of its chord, and two terms that make each kind of piece fail the other
+        # kind's test: an offset of the chord parameter (arcs: out of [0, 1]) and the 1 mm
+        # tolerance past an arc's ends (straights: -1e30, no root is ever on them). Finite
+        # sentinels, not NaN: NaN (and sqrt of a negative) take slow paths on CPU.
         edges = track.edges
+        is_arc = edges["is_arc"]
+        chord = edges["b"] - edges["a"]
         table = torch.cat(
             [
                 edges["a"].permute(2, 0, 1),
-                edges["b"].permute(2, 0, 1),
+                chord.permute(2, 0, 1),
                 edges["centre"].permute(2, 0, 1),
-                edges["radius"].unsqueeze(0),
+                -(edges["radius"] ** 2).unsqueeze(0),
                 edges["side"].unsqueeze(0),
-                edges["is_arc"].to(torch.float64).unsqueeze(0),
+                torch.where(is_arc, 1e6, 0.0).unsqueeze(0),
+                torch.where(is_arc, 1e-3 * chord.norm(dim=-1), -1e30).unsqueeze(0),
             ]
         )
         table = torch.cat([table, table[:, : track.edge_window]], 1)
@@ -64,47 +71,45 @@ class RangeFinders:
         index: torch.Tensor,
         on_road: torch.Tensor,
     ) -> torch.Tensor:
-        """Readings (B, n_beams) for cars at (x, y, heading), nearest centre sample ``index``."""
+        """Readings (B, n_beams) for cars at (x, y, heading), nearest centre sample ``index``.
+
+        In float64 throughout, on (car, beam, piece) tensors of a few thousand elements, where
+        the cost is mostly the number of tensor operations.
+        """
         pieces = self._first[index].unsqueeze(-1) + self._offsets  # (B, M), padded table
-        # (9, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
-        params = self._table.index_select(1, pieces.view(-1)).view(9, pieces.shape[0], 1, -1)
-        ax, ay, bx, by, cx, cy, radius, side, arc_flag = params.unbind(0)
-        # Per (car, piece) terms in float64, relative to the car; only the (car, beam, piece)
-        # products run in float32. |c|^2 - r^2 is formed in float64 because it cancels badly for
-        # large radii.
+        # (10, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
+        params = self._table.index_select(1, pieces.view(-1)).view(10, pieces.shape[0], 1, -1)
+        ax, ay, ex, ey, cx, cy, minus_r2, side, lam_offset, tolerance = params.unbind(0)
+        # Relative to the car (at the origin): a beam o + t u meets the chord a + lam e at
+        # t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e).
         ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
         ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
-        ex, ey = bx - ox - ax, by - oy - ay
-        f32 = torch.float32
-        t_numerator = (ax * ey - ay * ex).to(f32)  # o + t u = a + lam e, o at the origin
-        chord_cross = (ex * ay - ey * ax).to(f32)
-        tolerance = (1e-3 * torch.sqrt(ex * ex + ey * ey)).to(f32)  # 1 mm past a piece's end
-        c_term = (cx * cx + cy * cy - radius * radius).to(f32)
-        ax, ay, ex, ey, cx, cy = (v.to(f32) for v in (ax, ay, ex, ey, cx, cy))
-        side = side.to(f32)
-        is_arc = arc_flag > 0.5
+        cross_ae = ax * ey - ay * ex
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
-        ux = torch.cos(beam).to(f32).unsqueeze(-1)  # (B, n, 1)
-        uy = torch.sin(beam).to(f32).unsqueeze(-1)
+        ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
+        denom = ux * ey - uy * ex
+        inv = denom.reciprocal()  # parallel beams: inf, and the tests below fail
         # Straight edges; a small tolerance at the ends, so that a beam through the joint of two
         # pieces hits one of them.
-        denom = ux * ey - uy * ex
-        parallel = denom.abs() < _EPS
-        inv = 1.0 / (denom + parallel)
-        t_line = t_numerator * inv
-        lam = (ax * uy - ay * ux) * inv
-        line_ok = ~parallel & (lam >= -1e-6) & (lam <= 1 + 1e-6) & (t_line > _EPS) & ~is_arc
-        # Misses read _MISS (the range cap removes it), by arithmetic: torch.where is slow on CPU.
-        best = t_line * line_ok + (~line_ok) * _MISS
-        # Arc edges: |t u - c| = radius; a root is on the arc if it lies on the arc's side of the
-        # chord: side * cross(e, t u - a) = side * (-t denom - chord_cross) >= -tolerance.
-        half_b = -(ux * cx + uy * cy)
-        disc = half_b * half_b - c_term
-        root = torch.sqrt(disc.clamp(min=0.0))
-        arc_ok = is_arc & (disc >= 0)
-        for t in (-half_b - root, -half_b + root):
-            on_arc = side * (-t * denom - chord_cross) >= -tolerance
-            ok = arc_ok & (t > _EPS) & on_arc
-            best = torch.minimum(best, t * ok + (~ok) * _MISS)
-        reading = best.amin(-1).clamp(max=self.range_m)
-        return torch.where(on_road.unsqueeze(-1), reading.to(x.dtype), TRACK_OFF_VALUE)
+        t_line = cross_ae * inv
+        lam = torch.addcmul(lam_offset, ax * uy - ay * ux, inv)
+        line_ok = ((lam - 0.5).abs_() <= 0.5 + 1e-6) & (t_line > _EPS)
+        best = torch.where(line_ok, t_line, _MISS)
+        # Arc edges: |t u - c| = radius, t = b +- sqrt(b^2 - |c|^2 + r^2) with b = u . c. A root
+        # is on the arc if it lies on the arc's side of the chord: side * cross(e, t u - a) =
+        # -side (t denom + cross(e, a)) >= -tol, that is side * denom * t <= tol + side *
+        # cross(a, e). |c|^2 - r^2 is formed in float64 because it cancels badly for large radii.
+        b = ux * cx + uy * cy
+        disc = b * b - (cx * cx + cy * cy + minus_r2)
+        root = disc.clamp(min=0.0)
+        # A beam that misses the circle (disc < 0): both roots pushed far out of range (any disc
+        # below -1e-15 m^2, under float64's resolution of b^2, gives a push above 1000 m).
+        b.add_(disc - root, alpha=-1e18)
+        root.sqrt_()
+        side_denom = side * denom
+        limit = torch.addcmul(tolerance, side, cross_ae)
+        for t in (b - root, b + root):
+            ok = (side_denom * t <= limit) & (t > _EPS)
+            best = torch.minimum(best, torch.where(ok, t, _MISS))
+        reading = best.amin(-1).clamp_(max=self.range_m)
+        return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
