@@ -253,6 +253,55 @@ def test_maybe_reset_gives_what_torchrl_generic_reset_merge_gives(pixels):
     assert envs[0]._steps.max() > envs[0]._steps.min()  # some cars were reset, some not
 
 
+def _drive_until_some_cars_finish(env, td):
+    """Steps (cars 0 and 2 brake to a stop) until a step finishes some cars; its step_mdp."""
+    td.set("action", torch.tensor([5, 4, 5, 0]))
+    for _ in range(200):
+        td = env._step_mdp(env.step(td))
+        if td["done"].any() and not td["done"].all():
+            return td
+    raise AssertionError("no car finished")
+
+
+def test_a_step_that_finishes_cars_leaves_the_generator_to_the_reset():
+    # The step observes the finished cars' new episodes ahead of maybe_reset, without
+    # advancing the env's generator: a reset that follows without maybe_reset draws what it
+    # would have drawn had the step not looked ahead.
+    envs = [ProceduralRacingEnv("track2", batch_size=4, pixels=False) for _ in range(2)]
+    for env in envs:
+        env.set_seed(5)
+    first = envs[0].reset()
+    _drive_until_some_cars_finish(envs[0], first)
+    envs[1].reset()
+    after, second = envs[0].reset(), envs[1].reset()
+    assert torch.equal(after[TRACK_POS_KEY], second[TRACK_POS_KEY])
+    assert not torch.equal(first[TRACK_POS_KEY], second[TRACK_POS_KEY])
+
+
+@pytest.mark.parametrize("between", ["set_seed", "partial_reset", "reset"])
+def test_maybe_reset_draws_afresh_after_the_seed_or_cars_changed(between):
+    # What the step prepared for maybe_reset is dropped once the seed changes or cars are
+    # reset in between: the result is EnvBase's generic reset of the same state.
+    envs = [ProceduralRacingEnv("track2", batch_size=4, pixels=True) for _ in range(2)]
+    results = []
+    for env in envs:
+        env.set_seed(3)
+        td = _drive_until_some_cars_finish(env, env.reset())
+        if between == "set_seed":
+            env.set_seed(11)
+        elif between == "partial_reset":
+            env.reset(td.clone().set("_reset", torch.tensor([[False], [True], [False], [False]])))
+        else:
+            env.reset()
+        reset = env.maybe_reset if env is envs[0] else super(ProceduralRacingEnv, env).maybe_reset
+        td = reset(td)
+        td.set("action", torch.full((4,), 4))
+        results.append((td, env._step_mdp(env.step(td.clone()))))
+    for fast, generic in zip(*results, strict=True):
+        for key in generic.keys(True, True):
+            assert torch.equal(fast[key], generic[key]), key
+
+
 def test_step_output_is_complete_and_step_mdp_matches_torchrls():
     # CompleteStepMixin skips EnvBase's completion pass and replaces its step_mdp: both must be
     # what TorchRL's own would give, through episode ends and partial resets.

@@ -126,7 +126,7 @@ class Camera:
         self._band = slice(start, end)
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
         self._band_rows = rows.view(-1, 1, 1)
-        self._work_cache: dict[tuple[int, torch.device], dict[str, torch.Tensor]] = {}
+        self._work_cache: dict[torch.device, dict] = {}
 
     # Precomputation -------------------------------------------------------------------------------
     def _build_ground_texture(self, theme: Theme) -> None:
@@ -250,24 +250,33 @@ class Camera:
         """Scratch tensors for ``n`` cars, kept between frames.
 
         Frame-sized temporaries are hundreds of kB to MBs; allocated afresh each frame they
-        cost more in page faults than the arithmetic that fills them.
+        cost more in page faults than the arithmetic that fills them. One set of buffers per
+        device, grown to the most cars rendered at once; fewer cars use the front of each
+        (the env renders B cars, or B plus those it is about to restart).
         """
-        key = (n, device)
-        work = self._work_cache.get(key)
-        if work is None:
-            size, rows, band = self.size, self.size - self.horizon_row, self._band_rows.shape[0]
-            f32 = torch.float32
-            work = {
-                "colour": torch.empty(size, n, size, dtype=f32, device=device),
-                "packed": torch.empty(size, n, size, dtype=torch.int32, device=device),
-                "image": torch.empty(n, 3, size, size, dtype=torch.uint8, device=device),
-                "ground": torch.empty(2, rows * n * size, dtype=f32, device=device),
-                "texel": torch.empty(rows * n * size, dtype=torch.int32, device=device),
-                "below": torch.empty(3, band, n, size, dtype=f32, device=device),
-            }
-            if len(self._work_cache) >= 4:  # e.g. the env's batch and a few reset subsets
-                self._work_cache.pop(next(iter(self._work_cache)))
-            self._work_cache[key] = work
+        size, rows, band = self.size, self.size - self.horizon_row, self._band_rows.shape[0]
+        f32 = torch.float32
+        shapes = {  # per car: (shape with the car dim marked -1, dtype)
+            "colour": ((size, -1, size), f32),
+            "packed": ((size, -1, size), torch.int32),
+            "image": ((-1, 3, size, size), torch.uint8),
+            "ground": ((2, -1), f32),
+            "texel": ((-1,), torch.int32),
+            "below": ((3, band, -1, size), f32),
+        }
+        per_car = {"ground": rows * size, "texel": rows * size}
+        storage = self._work_cache.get(device)
+        if storage is None or storage["capacity"] < n:
+            capacity = max(n, 2 * storage["capacity"]) if storage is not None else n
+            storage = {"capacity": capacity}
+            for key, (shape, dtype) in shapes.items():
+                elements = per_car.get(key, 1) * math.prod(abs(d) for d in shape)
+                storage[key] = torch.empty(capacity * elements, dtype=dtype, device=device)
+            self._work_cache[device] = storage
+        work = {}
+        for key, (shape, _) in shapes.items():
+            shape = tuple(n * per_car.get(key, 1) if d == -1 else d for d in shape)
+            work[key] = storage[key][: math.prod(shape)].view(shape)
         return work
 
     def _sky(self, heading: torch.Tensor, out: torch.Tensor) -> None:

@@ -85,6 +85,12 @@ class CarState:
             )
         )
 
+    def cat(self, other: CarState) -> CarState:
+        """The cars of ``self`` followed by those of ``other``."""
+        return CarState(
+            *(torch.cat([a, b]) for a, b in zip(self.tensors(), other.tensors(), strict=True))
+        )
+
     def select(self, ids: torch.Tensor) -> CarState:
         """The cars ``ids`` (int64 indices)."""
         return CarState(*(t.index_select(0, ids) for t in self.tensors()))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import torch
 from tensordict import NestedKey, TensorDict, TensorDictBase
@@ -101,6 +102,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             "_on_road",
             "_angle",
             "_last_obs",
+            "_pending",
         }
     )
 
@@ -164,6 +166,9 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         self._angle = zeros.clone()
         # The last observation returned, by flat key: a partial reset's other cars.
         self._last_obs: dict[NestedKey, torch.Tensor] | None = None
+        # The new episodes of the cars a step finished, observed in that step's pass
+        # (see :meth:`maybe_reset`); None once anything else touched the cars or the seed.
+        self._pending: _PendingStarts | None = None
         self.observation_spec = make_observation_spec(batch, pixels=self.pixels, device=dev)
         self._observation_keys = tuple(self.observation_spec.keys(True, True))
         self.action_spec = make_action_spec(batch, device=dev)
@@ -172,6 +177,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
 
     # EnvBase --------------------------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:
+        self._pending = None
         if seed is None:
             seed = int(torch.randint(0, 2**62, ()).item())
         self._generator.manual_seed(int(seed))
@@ -184,7 +190,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
                 mask = None  # the same draws and placement as a full reset
         self._start_episodes(mask)
         if mask is None or self._last_obs is None:
-            return self._observe(with_reward=False)
+            return self._observe()
         # A partial reset observes only the new starts; TorchRL keeps the other cars' entries
         # (given here as last returned, for a reset input that does not carry them).
         ids = mask.nonzero().squeeze(-1)
@@ -201,7 +207,11 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         and done flags False, every other entry of theirs (e.g. the last action) is zeroed, the
         other cars keep theirs. But EnvBase observes all cars again and merges that into the
         input with ``torch.where`` over every entry, pixels included (most of a step's time at
-        B=64); here only the reset cars are observed and their rows written.
+        B=64); here only the reset cars' rows are written. Their new episodes were already
+        drawn and observed by the step that finished them, in the same sensor pass as the
+        other cars (a second pass for a few cars costs nearly as much as the first, in fixed
+        per-operation cost); the draws advance the env's generator only here, so that the
+        episodes are the same as those of a reset without the step's help.
         """
         done = tensordict.get("done", None)
         if done is None or not set(self._observation_keys) <= set(tensordict.keys(True, True)):
@@ -209,9 +219,14 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         mask = done.reshape(self._n)
         if not mask.any():
             return tensordict
-        self._start_episodes(mask)
-        ids = mask.nonzero().squeeze(-1)
-        new = self._observe_cars(ids)
+        pending = self._pending
+        if pending is not None and torch.equal(pending.mask, mask):
+            self._commit_starts(pending)
+            ids, new = pending.ids, pending.obs
+        else:
+            self._start_episodes(mask)
+            ids = mask.nonzero().squeeze(-1)
+            new = self._observe_cars(ids)
         obs = {}
         for key in tensordict.keys(True, True):
             value = tensordict.get(key)
@@ -231,36 +246,86 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             self._car, steer, accel_brake, on_road, self.car_params, self.dt_s
         )
         s_before = self._s
-        out = self._observe(with_reward=True)
+        car, index, s, track_pos, angle = self._locate()
         length = self.track.length_m
         self._progress = self._progress + (
-            torch.remainder(self._s - s_before + length / 2, length) - length / 2
+            torch.remainder(s - s_before + length / 2, length) - length / 2
         )
         self._elapsed = self._elapsed + self.dt_s
         self._steps = self._steps + 1
         terminated = self.rules.terminated(
-            self._angle, self._car.speed_mps, self._elapsed, self._progress >= length
+            angle, car.speed_mps, self._elapsed, self._progress >= length
         )
         truncated = self.rules.truncated(self._steps)
+        done = terminated | truncated
+        on_road = self._on_road
+        self._pending = None
+        if done.any():
+            # The finished cars' new episodes, observed with the others in one pass.
+            pending = self._prepare_starts(done)
+            both = self._sensors(
+                car.cat(pending.car),
+                torch.cat([index, pending.index]),
+                torch.cat([s, pending.s]),
+                torch.cat([track_pos, pending.track_pos]),
+                torch.cat([angle, pending.angle]),
+                torch.cat([on_road, pending.on_road]),
+            )
+            n = self._n
+            obs = {key: value[:n] for key, value in both.items()}
+            pending.obs.update((key, value[n:]) for key, value in both.items())
+            self._pending = pending
+        else:
+            obs = self._sensors(car, index, s, track_pos, angle, on_road)
+        self._last_obs = obs
         # Reward and every done flag at their specs' shapes and dtypes: what CompleteStepMixin
         # needs to skip EnvBase's completion pass (tests/envs/procedural pin the step's output
         # against the specs with check_env_specs).
-        out._tensordict.update(
+        return self._tensordict(
+            obs,
+            reward=reward(car.speed_mps, angle, track_pos).to(torch.float32).unsqueeze(-1),
             terminated=terminated.unsqueeze(-1),
             truncated=truncated.unsqueeze(-1),
-            done=(terminated | truncated).unsqueeze(-1),
+            done=done.unsqueeze(-1),
         )
-        return out
 
     def _start_episodes(self, mask: torch.Tensor | None) -> None:
         """New episodes for the cars in ``mask`` (B,) bool (all when None), from the env's seed."""
+        self._place(*self._draw_starts(), mask)
+
+    def _draw_starts(self) -> tuple[torch.Tensor, ...]:
+        """Start (distance, track_pos, angle, speed) of a new episode for every car."""
         n, dev, g = self._n, self.device, self._generator
         draws = torch.rand(3, n, generator=g, device=dev, dtype=torch.float64)
         s = draws[0] * self.track.length_m if self.random_start else torch.zeros_like(draws[0])
         noise = 1.0 if self.start_noise else 0.0
         track_pos = noise * 0.1 * (2 * draws[1] - 1)
         angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
-        self._place(s, track_pos, angle, torch.zeros_like(s), mask)
+        return s, track_pos, angle, torch.zeros_like(s)
+
+    def _prepare_starts(self, mask: torch.Tensor) -> _PendingStarts:
+        """What ``_start_episodes(mask)`` then ``_observe_cars`` would do, without doing it: the
+        new cars and their track coordinates (their observation is added by the caller). The
+        generator is left as it was; the state it would have after the draws is kept."""
+        g = self._generator
+        before = g.get_state()
+        fresh, index = self._fresh_cars(*self._draw_starts())
+        after = g.get_state()
+        g.set_state(before)
+        ids = mask.nonzero().squeeze(-1)
+        car = fresh.select(ids)
+        located = self._track_coordinates(car, index[ids])
+        return _PendingStarts(mask, ids, fresh, index, after, car, *located, obs={})
+
+    def _commit_starts(self, pending: _PendingStarts) -> None:
+        """Starts the episodes of ``pending`` as ``_start_episodes`` then ``_observe_cars``."""
+        self._generator.set_state(pending.generator_state)
+        self._commit_place(pending.fresh, pending.fresh_index, pending.mask)
+        ids = pending.ids
+        self._index = self._index.index_copy(0, ids, pending.index)
+        self._s = self._s.index_copy(0, ids, pending.s)
+        self._angle = self._angle.index_copy(0, ids, pending.angle)
+        self._on_road = self._on_road.index_copy(0, ids, pending.on_road)
 
     # Placing cars (tests, probes, data generation) -----------------------------------------------
     def place_cars(
@@ -288,14 +353,21 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             as_tensor(speed_mps),
             mask,
         )
-        return self._observe(with_reward=False)
+        return self._observe()
 
     def _place(self, s, track_pos, angle, speed, mask) -> None:
+        self._commit_place(*self._fresh_cars(s, track_pos, angle, speed), mask)
+
+    def _fresh_cars(self, s, track_pos, angle, speed) -> tuple[CarState, torch.Tensor]:
+        """Every car placed at (s, track_pos, angle, speed), and its nearest centre sample."""
         s = torch.remainder(s, self.track.length_m)
         x, y, track_heading = self.track.pose_at(s, track_pos * self.track.half_width_m)
         fresh = CarState.at_rest(x, y, track_heading + angle, speed, self.car_params)
-        index = self.track.index_at(s)
-        zeros = torch.zeros_like(s)
+        return fresh, self.track.index_at(s)
+
+    def _commit_place(self, fresh: CarState, index: torch.Tensor, mask) -> None:
+        self._pending = None
+        zeros = torch.zeros_like(fresh.x)
         if mask is None:
             self._car, self._index = fresh, index
             self._progress, self._elapsed = zeros, zeros.clone()
@@ -309,8 +381,15 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             self._steps = torch.where(mask, 0, self._steps)
 
     # Observation ----------------------------------------------------------------------------------
-    def _observe(self, with_reward: bool) -> TensorDictBase:
-        """Every car's observation (and the reward, after a step) as the env's output."""
+    def _observe(self) -> TensorDictBase:
+        """Every car's observation as the env's output."""
+        car, index, s, track_pos, angle = self._locate()
+        obs = self._last_obs = self._sensors(car, index, s, track_pos, angle, self._on_road)
+        return self._tensordict(obs)
+
+    def _locate(self) -> tuple[torch.Tensor | CarState, ...]:
+        """Every car's track coordinates (car, index, s, track_pos, angle), kept as the env's,
+        after stopping the cars that went into the barrier."""
         car, track = self._car, self.track
         index, s, d, track_heading = track.project(car.x, car.y, self._index)
         s = torch.remainder(s, track.length_m)
@@ -325,23 +404,22 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
         self._index, self._s, self._angle = index, s, angle
         self._on_road = track_pos.abs() <= 1.0
-        obs = self._last_obs = self._sensors(car, index, s, track_pos, angle, self._on_road)
-        if not with_reward:
-            return self._tensordict(obs)
-        f32 = torch.float32
-        return self._tensordict(
-            obs, reward=reward(car.speed_mps, angle, track_pos).to(f32).unsqueeze(-1)
-        )
+        return car, index, s, track_pos, angle
+
+    def _track_coordinates(self, car: CarState, hint: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """(index, s, track_pos, angle, on_road) of cars just placed on the road (no barrier)."""
+        track = self.track
+        index, s, d, track_heading = track.project(car.x, car.y, hint)
+        s = torch.remainder(s, track.length_m)
+        track_pos = d / track.half_width_m
+        angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
+        return index, s, track_pos, angle, track_pos.abs() <= 1.0
 
     def _observe_cars(self, ids: torch.Tensor) -> dict[NestedKey, torch.Tensor]:
         """The observation of the cars ``ids`` only, just placed on the road (no barrier check),
         updating their track coordinates."""
-        car, track = self._car.select(ids), self.track
-        index, s, d, track_heading = track.project(car.x, car.y, self._index[ids])
-        s = torch.remainder(s, track.length_m)
-        track_pos = d / track.half_width_m
-        angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
-        on_road = track_pos.abs() <= 1.0
+        car = self._car.select(ids)
+        index, s, track_pos, angle, on_road = self._track_coordinates(car, self._index[ids])
         self._index = self._index.index_copy(0, ids, index)
         self._s = self._s.index_copy(0, ids, s)
         self._angle = self._angle.index_copy(0, ids, angle)
@@ -376,6 +454,26 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         out[STATE_KEY] = TensorDict._new_unsafe(state, batch_size=batch, device=device)
         out.update(extra)
         return TensorDict._new_unsafe(out, batch_size=batch, device=device)
+
+
+class _PendingStarts(NamedTuple):
+    """New episodes for the cars in ``mask`` (ids ``ids``), prepared by the step that finished
+    them: every car's fresh state and centre sample (what ``_place`` merges in), the
+    generator's state after the draws, the new cars' state, track coordinates and, filled in
+    by the step, observation."""
+
+    mask: torch.Tensor
+    ids: torch.Tensor
+    fresh: CarState
+    fresh_index: torch.Tensor
+    generator_state: torch.Tensor
+    car: CarState
+    index: torch.Tensor
+    s: torch.Tensor
+    track_pos: torch.Tensor
+    angle: torch.Tensor
+    on_road: torch.Tensor
+    obs: dict[NestedKey, torch.Tensor]
 
 
 def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
