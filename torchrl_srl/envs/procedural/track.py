@@ -511,19 +511,20 @@ class Track:
         within ~150 m of the answer. Works in the dtype of ``x`` (float32 for the camera's many
         points), without ``torch.where`` and on contiguous operands (both slow on CPU).
         """
-        table = self._padded(x.dtype)  # (7, rows): x, y, tx, ty, k, s, heading
+        table = self._padded(x.dtype)  # (8, rows): x, y, tx, ty, -(x tx + y ty), k, s, heading
         shape = x.shape
         idx = (hint.to(x.dtype) + (self._pad + hint_offset)).expand(shape)
         last = float(table.shape[1] - 1)
         for _ in range(iterations):
-            px, py, tx, ty = table[:4].index_select(1, idx.long().reshape(-1)).view(4, *shape)
-            along = (x - px) * tx + (y - py) * ty
-            idx = torch.clamp(idx + torch.round(along * (1.0 / self.spacing_m)), 0.0, last)
-        cols = table.index_select(1, idx.long().reshape(-1)).view(7, *shape)
-        px, py, tx, ty, k, s0, h0 = cols.unbind(0)
+            # Offset along the track from the sample, (x, y) . t - (sample . t): two fused ops.
+            tx, ty, c = table[2:5].index_select(1, idx.long().reshape(-1)).view(3, *shape)
+            jump = torch.addcmul(c, x, tx).addcmul_(y, ty).mul_(1.0 / self.spacing_m).round_()
+            idx = torch.add(idx, jump).clamp_(0.0, last)
+        cols = table.index_select(1, idx.long().reshape(-1)).view(8, *shape)
+        px, py, tx, ty, _, k, s0, h0 = cols.unbind(0)
         ex, ey = x - px, y - py
-        along = ex * tx + ey * ty
-        lateral = ey * tx - ex * ty
+        along = torch.addcmul(ex * tx, ey, ty)
+        lateral = torch.addcmul(ey * tx, ex, ty, value=-1.0)
         # On the arc of curvature k through the sample (exact there; on a straight, k = 0, it
         # reduces to d = lateral, ds = along): d = (2 l - k (l^2 + a^2)) / (1 + |k| rho) with rho
         # the distance to the arc's centre, and ds = atan(t) / |k| with t = |k| a / (1 - k l).
@@ -532,18 +533,21 @@ class Track:
         # Points beyond an arc's centre (far off the road) would divide by <= 0: clamp, so that
         # they come out finite, far from the road, instead of NaN.
         one_minus_kl = torch.clamp(1.0 - k * lateral, min=1e-3)
-        k_rho = torch.sqrt((k * along) ** 2 + one_minus_kl**2)
-        d = (2.0 * lateral - k * (lateral * lateral + along * along)) / (1.0 + k_rho)
-        t2 = (k * along / one_minus_kl) ** 2
-        ds = along / one_minus_kl * (1.0 - t2 / 3.0 + t2 * t2 / 5.0)
+        k_along = k * along
+        k_rho = torch.hypot(k_along, one_minus_kl)
+        square = torch.addcmul(lateral * lateral, along, along)
+        d = torch.addcmul(2.0 * lateral, k, square, value=-1.0).div_(k_rho.add_(1.0))
+        t2 = k_along.div_(one_minus_kl).square_()
+        series = (t2 * 0.2).sub_(1.0 / 3.0).mul_(t2).add_(1.0)
+        ds = series.mul_(along).div_(one_minus_kl)
         index = None
         if with_index:
             index = torch.remainder(idx.long() - self._pad, self.centre.shape[0])
-        return index, s0 + ds, d, h0 + k * ds
+        return index, s0 + ds, d, torch.addcmul(h0, k, ds)
 
     def _padded(self, dtype: torch.dtype) -> torch.Tensor:
-        """The centre table, column-major (7, N + 2 pad): x, y, tx, ty, k, s (continued past the
-        ends, unwrapped), heading; ``_pad`` wrapped samples before and after.
+        """The centre table, column-major (8, N + 2 pad): x, y, tx, ty, -(x tx + y ty), k, s
+        (continued past the ends, unwrapped), heading; ``_pad`` wrapped samples before and after.
 
         Indices then never need a modulo (slow for integers on CPU); one copy per dtype.
         """
@@ -551,10 +555,10 @@ class Track:
         if table is None:
             n = self.centre.shape[0]
             rows = torch.arange(-self._pad, n + self._pad, device=self.device)
-            table = self.centre[torch.remainder(rows, n)].clone()
-            table[:, 5] = rows.to(torch.float64) * self.spacing_m
-            heading = torch.atan2(table[:, 3], table[:, 2]).unsqueeze(-1)
-            table = torch.cat([table, heading], 1).t().contiguous().to(dtype)
+            x, y, tx, ty, k, _ = self.centre[torch.remainder(rows, n)].unbind(1)
+            s = rows.to(torch.float64) * self.spacing_m
+            columns = [x, y, tx, ty, -(x * tx + y * ty), k, s, torch.atan2(ty, tx)]
+            table = torch.stack(columns).contiguous().to(dtype)
             self._padded_cache[dtype] = table
         return table
 
