@@ -23,6 +23,7 @@ Deterministic: no noise anywhere; the env's seed only draws start states.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -123,42 +124,44 @@ def step(
     dt_s = duration_s / substeps
     x, y, heading, v, r = state.x, state.y, state.heading, state.speed_mps, state.yaw_rate
     dtype = x.dtype
-    throttle = accel_brake.to(dtype).clamp(min=0.0)
-    brake = (-accel_brake.to(dtype)).clamp(min=0.0)
-    grip_accel = torch.where(on_road, p.grip_road, p.grip_off_road).to(dtype) * GRAVITY_MPS2
+    accel_brake = accel_brake.to(dtype)
+    throttle = accel_brake.clamp(min=0.0)
+    brake = accel_brake.clamp(max=0.0).neg_()
+    # Everything set by the surface (road or not) in one lookup: the rear tyres' drive limit
+    # and all four's brake limit (N), off-road resistance, the grip (m/s^2) squared, and the
+    # 30% of it always left for cornering, squared.
+    surface = _surface_table(p, dtype, x.device).index_select(1, on_road.long())
+    drive_grip_n, brake_grip_n, off_road_coef, grip_sq, min_lateral_sq = surface
     # Everything that does not depend on the speed is hoisted out of the substep loop.
-    drive_grip_n = grip_accel * (p.mass_kg * p.rear_weight_fraction)
     brake_request_n = brake * p.max_brake_force_n
-    brake_n = torch.minimum(brake_request_n, grip_accel * p.mass_kg)
-    off_road_coef = torch.where(on_road, 0.0, p.off_road_resistance_n_per_mps).to(dtype)
-    tan_delta = torch.tan(steer.to(dtype) * p.max_steer_rad)
-    yaw_gain = dt_s / p.yaw_time_constant_s
     inv_mass = 1.0 / p.mass_kg
-    # Speed-independent parts, hoisted out of the substep loop.
-    fixed_accel = -(brake_n + p.rolling_resistance_n) * inv_mass
-    grip_sq = grip_accel * grip_accel
-    min_lateral_sq = 0.09 * grip_sq  # at least 30% of the grip is left for cornering
-    kinematic_gain = tan_delta / p.wheelbase_m
+    fixed_accel = torch.minimum(brake_request_n, brake_grip_n).add_(p.rolling_resistance_n)
+    fixed_accel.mul_(-inv_mass)
+    kinematic_gain = torch.tan(steer.to(dtype) * p.max_steer_rad).mul_(1.0 / p.wheelbase_m)
+    yaw_gain = dt_s / p.yaw_time_constant_s
+    ones = torch.ones_like(v)
     inv_us_sq = 1.0 / p.understeer_speed_mps**2
     for _ in range(substeps):
         v_safe = v.clamp(min=1.0)
-        drive_request_n = throttle * torch.clamp(p.power_w / v_safe, max=p.max_drive_force_n)
-        drive_n = torch.minimum(drive_request_n, drive_grip_n)
-        resist_n = (p.drag_n_per_mps2 * v + off_road_coef) * v
-        accel = fixed_accel + (drive_n - resist_n) * inv_mass
+        drive_request_n = v_safe.reciprocal().mul_(p.power_w).clamp_(max=p.max_drive_force_n)
+        drive_request_n.mul_(throttle)
+        resist_n = (v * p.drag_n_per_mps2).add_(off_road_coef).mul_(v)
+        accel = torch.minimum(drive_request_n, drive_grip_n).sub_(resist_n)
+        accel = torch.add(fixed_accel, accel, alpha=inv_mass)
         # Friction circle: what the longitudinal force leaves for cornering.
-        lateral_grip = torch.sqrt(torch.maximum(grip_sq - accel * accel, min_lateral_sq))
-        yaw_request = v * kinematic_gain / (1.0 + v * v * inv_us_sq)
-        yaw_limit = lateral_grip / v_safe
-        yaw_target = torch.maximum(torch.minimum(yaw_request, yaw_limit), -yaw_limit)
-        r = r + (yaw_target - r) * yaw_gain
+        lateral_grip = torch.addcmul(grip_sq, accel, accel, value=-1.0)
+        lateral_grip = torch.maximum(lateral_grip, min_lateral_sq).sqrt_()
+        yaw_request = (v * kinematic_gain).div_(torch.addcmul(ones, v, v, value=inv_us_sq))
+        yaw_limit = lateral_grip.div_(v_safe)
+        yaw_target = torch.clamp(yaw_request, min=-yaw_limit, max=yaw_limit)
+        r = torch.lerp(r, yaw_target, yaw_gain)
         # Sliding (asking more than the tyres give) scrubs speed.
-        scrub = torch.clamp((yaw_request.abs() - yaw_limit) * v * 0.1, min=0.0, max=3.0)
-        v = torch.clamp(v + (accel - scrub) * dt_s, min=0.0)
-        heading = heading + r * dt_s
+        scrub = yaw_request.abs_().sub_(yaw_limit).mul_(v).mul_(0.1).clamp_(0.0, 3.0)
+        v = torch.add(v, accel.sub_(scrub), alpha=dt_s).clamp_(min=0.0)
+        heading = torch.add(heading, r, alpha=dt_s)
         step_m = v * dt_s
-        x = x + step_m * torch.cos(heading)
-        y = y + step_m * torch.sin(heading)
+        x = torch.addcmul(x, step_m, torch.cos(heading))
+        y = torch.addcmul(y, step_m, torch.sin(heading))
     heading = torch.remainder(heading + math.pi, 2 * math.pi) - math.pi
     wheels = _wheel_spin(
         state.wheel_spin_radps,
@@ -168,11 +171,32 @@ def step(
         drive_request_n,
         drive_grip_n,
         brake_request_n,
-        grip_accel,
+        brake_grip_n,
         p,
         dt_s * substeps,
     )
     return CarState(x, y, heading, v, r, wheels)
+
+
+@functools.lru_cache(maxsize=16)
+def _surface_table(p: CarParams, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
+    """(5, 2) per-surface constants, column 0 off the road, 1 on it (see :func:`step`)."""
+    columns = []
+    for grip, off_road_coef in (
+        (p.grip_off_road, p.off_road_resistance_n_per_mps),
+        (p.grip_road, 0.0),
+    ):
+        grip_accel = grip * GRAVITY_MPS2
+        columns.append(
+            [
+                grip_accel * p.mass_kg * p.rear_weight_fraction,
+                grip_accel * p.mass_kg,
+                off_road_coef,
+                grip_accel * grip_accel,
+                0.09 * grip_accel * grip_accel,
+            ]
+        )
+    return torch.tensor(columns, dtype=dtype, device=device).t().contiguous()
 
 
 def _wheel_spin(
@@ -183,19 +207,19 @@ def _wheel_spin(
     drive_request_n,
     drive_grip_n,
     brake_request_n,
-    grip_accel,
+    brake_grip_n,
     p: CarParams,
     duration_s: float,
 ) -> torch.Tensor:
     """Wheel rotational speeds after ``duration_s``, relaxing towards their slip-adjusted targets."""
-    half_track = 0.5 * p.track_width_m * r
-    # Ground speed under the right and left wheels (the outside of a left turn is the right side).
-    ground = torch.stack([v + half_track, v - half_track, v + half_track, v - half_track], -1)
-    spin_up = 0.05 * v * throttle + 15.0 * torch.clamp(
-        drive_request_n / drive_grip_n - 1.0, 0.0, 1.0
-    )
-    lock = torch.clamp(brake_request_n / (grip_accel * p.mass_kg) - 0.7, 0.0, 0.3) / 0.3
-    slip = torch.stack([-lock * v, -lock * v, spin_up - lock * v, spin_up - lock * v], -1)
-    target = torch.clamp(ground + slip, min=0.0) / p.wheel_radius_m
-    keep = math.exp(-duration_s / p.wheel_time_constant_s)
-    return target + (spin - target) * keep
+    # Ground speed under the right and left wheels (the outside of a left turn is the right
+    # side), FR FL RR RL, plus the slip: rear spin-up under throttle, lock-up under braking.
+    half_track = (0.5 * p.track_width_m) * r
+    spin_up = torch.clamp(drive_request_n / drive_grip_n - 1.0, 0.0, 1.0).mul_(15.0)
+    spin_up = torch.addcmul(spin_up, v, throttle, value=0.05)
+    lock = torch.clamp(brake_request_n / brake_grip_n - 0.7, 0.0, 0.3).mul_(-1.0 / 0.3)
+    locked_v = torch.addcmul(v, lock, v)
+    right, left = locked_v + half_track, locked_v - half_track
+    target = torch.stack([right, left, right + spin_up, left + spin_up], -1)
+    target = target.clamp_(min=0.0).mul_(1.0 / p.wheel_radius_m)
+    return torch.lerp(target, spin, math.exp(-duration_s / p.wheel_time_constant_s))
