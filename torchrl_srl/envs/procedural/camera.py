@@ -239,7 +239,9 @@ class Camera:
         self._sky(heading, out=colour[:h0].view(h0, -1))
         self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
         self._objects(colour[self._band], x, y, cos_h, sin_h, index, work)
-        packed = work["packed"].copy_(colour).transpose(0, 1)
+        # The colours as int32, in place over their float32 (same size, element by element):
+        # one buffer less to keep in cache.
+        packed = colour.view(torch.int32).copy_(colour).transpose(0, 1)
         image = work["image"]
         for channel in range(3):  # into uint8 keeps the low byte
             torch.bitwise_right_shift(packed, 8 * channel, out=image[:, channel])
@@ -258,13 +260,11 @@ class Camera:
         f32 = torch.float32
         shapes = {  # per car: (shape with the car dim marked -1, dtype)
             "colour": ((size, -1, size), f32),
-            "packed": ((size, -1, size), torch.int32),
             "image": ((-1, 3, size, size), torch.uint8),
             "ground": ((2, -1), f32),
-            "texel": ((-1,), torch.int32),
-            "below": ((3, band, -1, size), f32),
+            "below": ((2, band, -1, size), f32),
         }
-        per_car = {"ground": rows * size, "texel": rows * size}
+        per_car = {"ground": rows * size}
         storage = self._work_cache.get(device)
         if storage is None or storage["capacity"] < n:
             capacity = max(n, 2 * storage["capacity"]) if storage is not None else n
@@ -309,7 +309,8 @@ class Camera:
         rows, cols = ground.unbind(0)
         rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
         texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
-        torch.index_select(self._texture, 0, work["texel"].copy_(texel), out=out)
+        # The texel indices as int32 over the rows' plane, which is no longer needed.
+        torch.index_select(self._texture, 0, rows.view(torch.int32).copy_(texel), out=out)
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
@@ -341,14 +342,15 @@ class Camera:
                 self.horizon_row + self.height_m * inv,
             ]
         ).add_(missing - 0.5)
-        first = bounds.floor_().add_(1.0).unsqueeze(1)  # (3, 1, B, W)
-        below = torch.sub(self._band_rows, first, out=work["below"]).clamp_(0.0, 1.0)
-        below_top, below_split, below_bottom = below.unbind(0)
-        # Upper part between top and split, lower part between split and bottom.
-        upper = below_top.sub_(below_split)
-        lower = below_split.sub_(below_bottom)
-        band.lerp_(band.new_tensor(self._obj_high), upper)
-        band.lerp_(band.new_tensor(self._obj_low), lower)
+        first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (B, W)
+        # Upper part between top and split, lower part between split and bottom; two planes
+        # of masks (rows, B, W) in turn.
+        below, below_split = work["below"].unbind(0)
+        torch.sub(self._band_rows, first_split, out=below_split).clamp_(0.0, 1.0)
+        upper = torch.sub(self._band_rows, first_top, out=below).clamp_(0.0, 1.0)
+        band.lerp_(band.new_tensor(self._obj_high), upper.sub_(below_split))
+        below_bottom = torch.sub(self._band_rows, first_bottom, out=below).clamp_(0.0, 1.0)
+        band.lerp_(band.new_tensor(self._obj_low), below_split.sub_(below_bottom))
 
 
 def _common_period(periods: list[float]) -> float:
