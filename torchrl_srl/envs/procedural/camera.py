@@ -223,6 +223,8 @@ class Camera:
         self._obj_half_width = style.width_m / 2
         self._obj_top = style.height_m - self.height_m
         self._obj_split = style.height_m * style.split - self.height_m
+        heights = [-self._obj_top, -self._obj_split, self.height_m]
+        self._obj_heights = torch.tensor(heights, device=track.device).view(3, 1, 1)
         self._view_distance_m = view_distance_m
 
     # Rendering ----------------------------------------------------------------------------------
@@ -335,13 +337,8 @@ class Camera:
         missing = torch.sign(near.values - 1e8).clamp_(min=0.0) * 1e6
         # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
         # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
-        bounds = torch.stack(
-            [
-                self.horizon_row - self._obj_top * inv,
-                self.horizon_row - self._obj_split * inv,
-                self.horizon_row + self.height_m * inv,
-            ]
-        ).add_(missing - 0.5)
+        # Rows of the top, the split and the bottom: horizon + (-top, -split, height) * inv.
+        bounds = torch.addcmul(missing.sub_(0.5), self._obj_heights, inv).add_(self.horizon_row)
         first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (B, W)
         # Upper part between top and split, lower part between split and bottom; two planes
         # of masks (rows, B, W) in turn.
