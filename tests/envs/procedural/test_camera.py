@@ -70,6 +70,9 @@ def test_a_car_frame_does_not_depend_on_the_other_cars_rendered_with_it():
     for ids in (torch.tensor([3]), torch.tensor([0, 4]), torch.tensor([4, 1, 2])):
         frames = env.camera.render(car.x[ids], car.y[ids], car.heading[ids], index[ids])
         assert torch.equal(frames, obs["pixels"][ids])
-    # Kept scratch space does not carry over between batch sizes.
+    # Kept scratch space does not carry over between batch sizes, growing or shrinking (the env
+    # renders B cars plus the ones it is about to restart).
+    twice = [torch.cat([t, t]) for t in (car.x, car.y, car.heading, index)]
+    assert torch.equal(env.camera.render(*twice), torch.cat([obs["pixels"]] * 2))
     again = env.camera.render(car.x, car.y, car.heading, index)
     assert torch.equal(again, obs["pixels"])

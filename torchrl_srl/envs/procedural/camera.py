@@ -127,6 +127,14 @@ class Camera:
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
         self._band_rows = rows.view(-1, 1, 1)
         self._work_cache: dict[torch.device, dict] = {}
+        # Scratch tensors of a frame: shape, the car dim marked -1 (see _work).
+        ground_pixels = (size - self.horizon_row) * size
+        self._work_shapes = {
+            "colour": ((size, -1, size), torch.float32),
+            "image": ((-1, 3, size, size), torch.uint8),
+            "ground": ((2, -1, ground_pixels), torch.float32),
+            "below": ((2, end - start, -1, size), torch.float32),
+        }
 
     # Precomputation -------------------------------------------------------------------------------
     def _build_ground_texture(self, theme: Theme) -> None:
@@ -256,29 +264,26 @@ class Camera:
         Frame-sized temporaries are hundreds of kB to MBs; allocated afresh each frame they
         cost more in page faults than the arithmetic that fills them. One set of buffers per
         device, grown to the most cars rendered at once; fewer cars use the front of each
-        (the env renders B cars, or B plus those it is about to restart).
+        (the env renders B cars, or B plus those it is about to restart). The views for each
+        car count are kept too.
         """
-        size, rows, band = self.size, self.size - self.horizon_row, self._band_rows.shape[0]
-        f32 = torch.float32
-        shapes = {  # per car: (shape with the car dim marked -1, dtype)
-            "colour": ((size, -1, size), f32),
-            "image": ((-1, 3, size, size), torch.uint8),
-            "ground": ((2, -1), f32),
-            "below": ((2, band, -1, size), f32),
-        }
-        per_car = {"ground": rows * size}
         storage = self._work_cache.get(device)
         if storage is None or storage["capacity"] < n:
             capacity = max(n, 2 * storage["capacity"]) if storage is not None else n
-            storage = {"capacity": capacity}
-            for key, (shape, dtype) in shapes.items():
-                elements = per_car.get(key, 1) * math.prod(abs(d) for d in shape)
-                storage[key] = torch.empty(capacity * elements, dtype=dtype, device=device)
+            storage = {"capacity": capacity, "views": {}}
+            for key, (shape, dtype) in self._work_shapes.items():
+                elements = math.prod(capacity if d == -1 else d for d in shape)
+                storage[key] = torch.empty(elements, dtype=dtype, device=device)
             self._work_cache[device] = storage
-        work = {}
-        for key, (shape, _) in shapes.items():
-            shape = tuple(n * per_car.get(key, 1) if d == -1 else d for d in shape)
-            work[key] = storage[key][: math.prod(shape)].view(shape)
+        views = storage["views"]
+        work = views.get(n)
+        if work is None:
+            if len(views) >= 16:  # car counts seen lately (B, B + a few)
+                views.pop(next(iter(views)))
+            work = views[n] = {}
+            for key, (shape, _) in self._work_shapes.items():
+                shape = tuple(n if d == -1 else d for d in shape)
+                work[key] = storage[key][: math.prod(shape)].view(shape)
         return work
 
     def _sky(self, heading: torch.Tensor, out: torch.Tensor) -> None:
@@ -312,7 +317,8 @@ class Camera:
         rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
         texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
         # The texel indices as int32 over the rows' plane, which is no longer needed.
-        torch.index_select(self._texture, 0, rows.view(torch.int32).copy_(texel), out=out)
+        texel = rows.view(torch.int32).copy_(texel).view(-1)
+        torch.index_select(self._texture, 0, texel, out=out)
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
