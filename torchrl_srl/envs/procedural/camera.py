@@ -111,6 +111,11 @@ class Camera:
         interp[lo + 1, torch.arange(size)] += frac
         self._interp = interp.to(dev, torch.float32)
         self._build_ground_texture(theme)
+        # Per centre-line sample: the distance of the texture's first row, a whole number of
+        # pattern periods at least _BEHIND_M behind the sample.
+        behind = torch.arange(track.centre.shape[0], dtype=torch.float64) * track.spacing_m
+        behind = torch.floor((behind - _BEHIND_M) / self._period_m) * self._period_m
+        self._texture_base = behind.to(dev, torch.float32)
         self._build_sky(theme)
         self._build_objects(theme, view_distance_m)
         col_px = torch.arange(size, dtype=torch.float64) + 0.5 - size / 2
@@ -293,18 +298,16 @@ class Camera:
         torch.index_select(self._sky_columns, 1, bins.view(-1), out=out)
 
     def _ground(self, x, y, cos_h, sin_h, index, work, out: torch.Tensor) -> None:
-        f32 = torch.float32
-        cos_h, sin_h = cos_h.to(f32).view(1, -1, 1), sin_h.to(f32).view(1, -1, 1)
-        x32, y32 = x.to(f32).view(1, -1, 1), y.to(f32).view(1, -1, 1)
-        px = x32 + self._depth * cos_h - self._lateral * sin_h  # (R, B, C)
-        py = y32 + self._depth * sin_h + self._lateral * cos_h
+        pose = torch.stack([x, y, cos_h, sin_h]).to(torch.float32).view(4, 1, -1, 1)
+        x32, y32, cos_h, sin_h = pose.unbind(0)
+        px = torch.addcmul(x32, self._lateral, sin_h, value=-1.0).addcmul_(self._depth, cos_h)
+        py = torch.addcmul(y32, self._lateral, cos_h).addcmul_(self._depth, sin_h)  # (R, B, C)
         _, s_pt, d_pt, _ = self.track.project(
             px, py, index.view(1, -1, 1), self._depth_steps, iterations=1, with_index=False
         )
         # Texture coordinates at the control columns: rows from a whole number of pattern
         # periods behind the car, so that the tiled texture needs no modulo.
-        car_s = index.to(torch.float64) * self.track.spacing_m - _BEHIND_M
-        base = (torch.floor(car_s / self._period_m) * self._period_m).to(f32).view(1, -1, 1)
+        base = self._texture_base.index_select(0, index).view(1, -1, 1)
         controls = torch.stack([s_pt.sub_(base), d_pt])  # (2, R, B, C), metres
         controls[0].mul_(1.0 / _TEX_S_M)
         controls[1].mul_(1.0 / _TEX_D_M)
