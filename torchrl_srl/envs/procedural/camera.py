@@ -111,6 +111,11 @@ class Camera:
         interp[lo + 1, torch.arange(size)] += frac
         self._interp = interp.to(dev, torch.float32)
         self._build_ground_texture(theme)
+        # Per centre-line sample: the distance of the texture's first row, a whole number of
+        # pattern periods at least _BEHIND_M behind the sample.
+        behind = torch.arange(track.centre.shape[0], dtype=torch.float64) * track.spacing_m
+        behind = torch.floor((behind - _BEHIND_M) / self._period_m) * self._period_m
+        self._texture_base = behind.to(dev, torch.float32)
         self._build_sky(theme)
         self._build_objects(theme, view_distance_m)
         col_px = torch.arange(size, dtype=torch.float64) + 0.5 - size / 2
@@ -126,7 +131,15 @@ class Camera:
         self._band = slice(start, end)
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
         self._band_rows = rows.view(-1, 1, 1)
-        self._work_cache: dict[tuple[int, torch.device], dict[str, torch.Tensor]] = {}
+        self._work_cache: dict[torch.device, dict] = {}
+        # Scratch tensors of a frame: shape, the car dim marked -1 (see _work).
+        ground_pixels = (size - self.horizon_row) * size
+        self._work_shapes = {
+            "colour": ((size, -1, size), torch.float32),
+            "image": ((-1, 3, size, size), torch.uint8),
+            "ground": ((2, -1, ground_pixels), torch.float32),
+            "below": ((2, end - start, -1, size), torch.float32),
+        }
 
     # Precomputation -------------------------------------------------------------------------------
     def _build_ground_texture(self, theme: Theme) -> None:
@@ -223,6 +236,8 @@ class Camera:
         self._obj_half_width = style.width_m / 2
         self._obj_top = style.height_m - self.height_m
         self._obj_split = style.height_m * style.split - self.height_m
+        heights = [-self._obj_top, -self._obj_split, self.height_m]
+        self._obj_heights = torch.tensor(heights, device=track.device).view(3, 1, 1)
         self._view_distance_m = view_distance_m
 
     # Rendering ----------------------------------------------------------------------------------
@@ -239,7 +254,9 @@ class Camera:
         self._sky(heading, out=colour[:h0].view(h0, -1))
         self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
         self._objects(colour[self._band], x, y, cos_h, sin_h, index, work)
-        packed = work["packed"].copy_(colour).transpose(0, 1)
+        # The colours as int32, in place over their float32 (same size, element by element):
+        # one buffer less to keep in cache.
+        packed = colour.view(torch.int32).copy_(colour).transpose(0, 1)
         image = work["image"]
         for channel in range(3):  # into uint8 keeps the low byte
             torch.bitwise_right_shift(packed, 8 * channel, out=image[:, channel])
@@ -250,24 +267,28 @@ class Camera:
         """Scratch tensors for ``n`` cars, kept between frames.
 
         Frame-sized temporaries are hundreds of kB to MBs; allocated afresh each frame they
-        cost more in page faults than the arithmetic that fills them.
+        cost more in page faults than the arithmetic that fills them. One set of buffers per
+        device, grown to the most cars rendered at once; fewer cars use the front of each
+        (the env renders B cars, or B plus those it is about to restart). The views for each
+        car count are kept too.
         """
-        key = (n, device)
-        work = self._work_cache.get(key)
+        storage = self._work_cache.get(device)
+        if storage is None or storage["capacity"] < n:
+            capacity = max(n, 2 * storage["capacity"]) if storage is not None else n
+            storage = {"capacity": capacity, "views": {}}
+            for key, (shape, dtype) in self._work_shapes.items():
+                elements = math.prod(capacity if d == -1 else d for d in shape)
+                storage[key] = torch.empty(elements, dtype=dtype, device=device)
+            self._work_cache[device] = storage
+        views = storage["views"]
+        work = views.get(n)
         if work is None:
-            size, rows, band = self.size, self.size - self.horizon_row, self._band_rows.shape[0]
-            f32 = torch.float32
-            work = {
-                "colour": torch.empty(size, n, size, dtype=f32, device=device),
-                "packed": torch.empty(size, n, size, dtype=torch.int32, device=device),
-                "image": torch.empty(n, 3, size, size, dtype=torch.uint8, device=device),
-                "ground": torch.empty(2, rows * n * size, dtype=f32, device=device),
-                "texel": torch.empty(rows * n * size, dtype=torch.int32, device=device),
-                "below": torch.empty(3, band, n, size, dtype=f32, device=device),
-            }
-            if len(self._work_cache) >= 4:  # e.g. the env's batch and a few reset subsets
-                self._work_cache.pop(next(iter(self._work_cache)))
-            self._work_cache[key] = work
+            if len(views) >= 16:  # car counts seen lately (B, B + a few)
+                views.pop(next(iter(views)))
+            work = views[n] = {}
+            for key, (shape, _) in self._work_shapes.items():
+                shape = tuple(n if d == -1 else d for d in shape)
+                work[key] = storage[key][: math.prod(shape)].view(shape)
         return work
 
     def _sky(self, heading: torch.Tensor, out: torch.Tensor) -> None:
@@ -277,18 +298,16 @@ class Camera:
         torch.index_select(self._sky_columns, 1, bins.view(-1), out=out)
 
     def _ground(self, x, y, cos_h, sin_h, index, work, out: torch.Tensor) -> None:
-        f32 = torch.float32
-        cos_h, sin_h = cos_h.to(f32).view(1, -1, 1), sin_h.to(f32).view(1, -1, 1)
-        x32, y32 = x.to(f32).view(1, -1, 1), y.to(f32).view(1, -1, 1)
-        px = x32 + self._depth * cos_h - self._lateral * sin_h  # (R, B, C)
-        py = y32 + self._depth * sin_h + self._lateral * cos_h
+        pose = torch.stack([x, y, cos_h, sin_h]).to(torch.float32).view(4, 1, -1, 1)
+        x32, y32, cos_h, sin_h = pose.unbind(0)
+        px = torch.addcmul(x32, self._lateral, sin_h, value=-1.0).addcmul_(self._depth, cos_h)
+        py = torch.addcmul(y32, self._lateral, cos_h).addcmul_(self._depth, sin_h)  # (R, B, C)
         _, s_pt, d_pt, _ = self.track.project(
             px, py, index.view(1, -1, 1), self._depth_steps, iterations=1, with_index=False
         )
         # Texture coordinates at the control columns: rows from a whole number of pattern
         # periods behind the car, so that the tiled texture needs no modulo.
-        car_s = index.to(torch.float64) * self.track.spacing_m - _BEHIND_M
-        base = (torch.floor(car_s / self._period_m) * self._period_m).to(f32).view(1, -1, 1)
+        base = self._texture_base.index_select(0, index).view(1, -1, 1)
         controls = torch.stack([s_pt.sub_(base), d_pt])  # (2, R, B, C), metres
         controls[0].mul_(1.0 / _TEX_S_M)
         controls[1].mul_(1.0 / _TEX_D_M)
@@ -300,7 +319,9 @@ class Camera:
         rows, cols = ground.unbind(0)
         rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
         texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
-        torch.index_select(self._texture, 0, work["texel"].copy_(texel), out=out)
+        # The texel indices as int32 over the rows' plane, which is no longer needed.
+        texel = rows.view(torch.int32).copy_(texel).view(-1)
+        torch.index_select(self._texture, 0, texel, out=out)
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
@@ -325,21 +346,17 @@ class Camera:
         missing = torch.sign(near.values - 1e8).clamp_(min=0.0) * 1e6
         # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
         # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
-        bounds = torch.stack(
-            [
-                self.horizon_row - self._obj_top * inv,
-                self.horizon_row - self._obj_split * inv,
-                self.horizon_row + self.height_m * inv,
-            ]
-        ).add_(missing - 0.5)
-        first = bounds.floor_().add_(1.0).unsqueeze(1)  # (3, 1, B, W)
-        below = torch.sub(self._band_rows, first, out=work["below"]).clamp_(0.0, 1.0)
-        below_top, below_split, below_bottom = below.unbind(0)
-        # Upper part between top and split, lower part between split and bottom.
-        upper = below_top.sub_(below_split)
-        lower = below_split.sub_(below_bottom)
-        band.lerp_(band.new_tensor(self._obj_high), upper)
-        band.lerp_(band.new_tensor(self._obj_low), lower)
+        # Rows of the top, the split and the bottom: horizon + (-top, -split, height) * inv.
+        bounds = torch.addcmul(missing.sub_(0.5), self._obj_heights, inv).add_(self.horizon_row)
+        first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (B, W)
+        # Upper part between top and split, lower part between split and bottom; two planes
+        # of masks (rows, B, W) in turn.
+        below, below_split = work["below"].unbind(0)
+        torch.sub(self._band_rows, first_split, out=below_split).clamp_(0.0, 1.0)
+        upper = torch.sub(self._band_rows, first_top, out=below).clamp_(0.0, 1.0)
+        band.lerp_(band.new_tensor(self._obj_high), upper.sub_(below_split))
+        below_bottom = torch.sub(self._band_rows, first_bottom, out=below).clamp_(0.0, 1.0)
+        band.lerp_(band.new_tensor(self._obj_low), below_split.sub_(below_bottom))
 
 
 def _common_period(periods: list[float]) -> float:
