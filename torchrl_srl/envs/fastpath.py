@@ -374,8 +374,6 @@ class _Recording:
             self.groups.append((start, start + len(indices), width))
             start += len(indices)
         self.first_single = start
-        # What _sources checks, node by node in depth-first order: (parent slot, key, keys,
-        # [(leaf key, shape, dtype)]); then it puts the leaves in the plan's order.
         # What _sources checks: node by node in depth-first order (parent slot, key, keys, a
         # getter of the node's leaves), then the leaves' types, dtypes, shapes and grad flags.
         self.checks = [
