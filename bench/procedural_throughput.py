@@ -2,9 +2,11 @@
 
 Prints car-steps/s of ``ProceduralRacingEnv`` for B = 1, 16, 64, 256 cars with and without pixels
 (random actions, ``step_and_maybe_reset`` so finished cars restart as in training), where one
-step's time goes at B=64 with pixels, and CarRacing-v3's steps/s (single process, random
-actions; it renders its 96x96 observation every step). The last line is the issue's target
-figure: ``procedural_b64_pixels/carracing=R`` (goal: R >= 150).
+step's time goes at B=64 with pixels, then ``--ratio-rounds`` rounds of B=64 with pixels right
+before CarRacing-v3 (single process, random actions; it renders its 96x96 observation every
+step), so that both sides of a round meet the same phase of the VM. The last line is the issue's
+target figure, the median of the rounds' ratios: ``procedural_b64_pixels/carracing=R`` (goal:
+R >= 150).
 
 Run: ``PYTHONPATH=. python bench/procedural_throughput.py`` (``--help`` for options). Rates are
 per second of this process's CPU time by default (``--clock wall`` for wall time), so that the
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import statistics
 import subprocess
 import sys
 import time
@@ -187,6 +190,12 @@ def main() -> None:
         "--batch-sizes", type=int, nargs="+", default=[1, 16, 64, 256], help="cars per env"
     )
     parser.add_argument(
+        "--ratio-rounds",
+        type=int,
+        default=3,
+        help="rounds of B=64-with-pixels then CarRacing-v3, one after the other, for the ratio",
+    )
+    parser.add_argument(
         "--no-install",
         dest="install",
         action="store_false",
@@ -195,6 +204,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads < 1:
         parser.error(f"--threads must be >= 1, got {args.threads}")
+    if args.ratio_rounds < 1:
+        parser.error(f"--ratio-rounds must be >= 1, got {args.ratio_rounds}")
     torch.set_num_threads(args.threads)
     timing = Timing(args.seconds, args.repeats, args.clock)
     print(
@@ -219,12 +230,19 @@ def main() -> None:
         print(f"\nCarRacing-v3 baseline unavailable: {reason}")
         print("procedural_b64_pixels/carracing=unavailable")
         return
-    carracing = carracing_rate(timing)
-    print(f"\nCarRacing-v3 (gymnasium, 1 process, random actions): {carracing:,.0f} steps/s")
-    # Both sides of the ratio are one thread and timed on the same clock in this run.
-    if (64, True) not in rates:
-        rates[64, True] = procedural_rate(64, True, timing)
-    print(f"procedural_b64_pixels/carracing={rates[64, True] / carracing:.1f}")
+    # The ratio from rounds of the two, one right after the other, so that both sides of each
+    # round meet the same phase of the shared VM (whose speed drifts ~1.5x over minutes); both
+    # are one thread, timed on the same clock.
+    print("\nB=64 with pixels against CarRacing-v3 (gymnasium, 1 process, random actions):")
+    ratios = []
+    for round_ in range(1, args.ratio_rounds + 1):
+        ours, carracing = procedural_rate(64, True, timing), carracing_rate(timing)
+        ratios.append(ours / carracing)
+        print(
+            f"  round {round_}: {ours:,.0f} car-steps/s, CarRacing-v3 {carracing:,.0f} steps/s, "
+            f"ratio {ratios[-1]:.1f}"
+        )
+    print(f"procedural_b64_pixels/carracing={statistics.median(ratios):.1f}")
 
 
 if __name__ == "__main__":
