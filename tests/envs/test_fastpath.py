@@ -11,6 +11,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import _StepMDP, check_env_specs
 
+from tests.envs.tensordicts import same_entries
 from torchrl_srl.envs.fastpath import CompleteStepMixin
 
 
@@ -58,16 +59,6 @@ class ToyEnv(CompleteStepMixin, EnvBase):
 
     def _set_seed(self, seed):
         pass
-
-
-def same_entries(a, b):
-    assert set(a.keys(True, True)) == set(b.keys(True, True))
-    for key in a.keys(True, True):
-        assert a.get(key) is b.get(key), key
-    for key in a.keys(True):
-        if is_tensor_collection(a.get(key)):
-            assert type(a.get(key)) is type(b.get(key)), key
-    assert (a.batch_size, a.device, a.names) == (b.batch_size, b.device, b.names)
 
 
 @pytest.mark.parametrize("batch_size", [(), (3,)])

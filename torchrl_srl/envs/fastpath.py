@@ -259,10 +259,10 @@ class _Recording:
     def __init__(self, max_steps: int, time_dim: int) -> None:
         self.max_steps, self.dim, self.steps, self.capacity = max_steps, time_dim, 0, 0
         # The first step's structure: its tensordicts in depth-first order as (parent slot, key,
-        # keys, batch size, device, [(entry, leaf index or node slot, is a leaf)]), its leaves as
-        # (node slot, key, shape, dtype, device), in the order of the copy plan below.
+        # keys, batch size, device, [(entry, leaf index or node slot, is a leaf)]), its leaves'
+        # (shape, dtype, device) in the order of the copy plan below.
         self.nodes: list[tuple] = []
-        self.leaves: list[tuple[int, str, torch.Size, torch.dtype, torch.device]] = []
+        self.leaves: list[tuple[torch.Size, torch.dtype, torch.device]] = []
         # Copy plan: groups of consecutive leaves (start, stop, width) copied by one torch.cat
         # into their buffer, then the single leaves from ``first_single`` on, each into its own.
         self.groups: list[tuple[int, int, int]] = []
@@ -306,7 +306,7 @@ class _Recording:
         values = []
         for buffer, (start, stop, _) in zip(held, self.groups, strict=False):
             offset = 0
-            for _, _, shape, _, _ in self.leaves[start:stop]:
+            for shape, _, _ in self.leaves[start:stop]:
                 width = shape[-1]
                 values.append(buffer.narrow(-1, offset, width).contiguous())
                 offset += width
@@ -364,10 +364,7 @@ class _Recording:
         for node in self.nodes:
             items = node[-1]
             items[:] = [(name, position[i] if leaf else i, leaf) for name, i, leaf in items]
-        self.leaves = [
-            (slot, key, value.shape, value.dtype, value.device)
-            for slot, key, value in (found[i] for i in order)
-        ]
+        self.leaves = [(v.shape, v.dtype, v.device) for _, _, v in (found[i] for i in order)]
         start = 0
         for indices in grouped.values():
             width = sum(found[i][2].shape[-1] for i in indices)
@@ -416,11 +413,11 @@ class _Recording:
         self.capacity = min(self.max_steps, max(_FIRST_CAPACITY, 2 * held))
         buffers = []
         for start, _, width in self.groups:
-            _, _, shape, dtype, device = self.leaves[start]
+            shape, dtype, device = self.leaves[start]
             buffers.append(
                 torch.empty((*shape[:dim], self.capacity, width), dtype=dtype, device=device)
             )
-        for _, _, shape, dtype, device in self.leaves[self.first_single :]:
+        for shape, dtype, device in self.leaves[self.first_single :]:
             buffers.append(
                 torch.empty((*shape[:dim], self.capacity, *shape[dim:]), dtype=dtype, device=device)
             )

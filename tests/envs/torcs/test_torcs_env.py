@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 import torch
-from tensordict import is_tensor_collection
 from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
 from torchrl.envs.utils import _StepMDP, check_env_specs
 
+from tests.envs.tensordicts import same_entries
 from torchrl_srl.envs.constants import (
     NUM_TRACK_SENSORS,
     TRACK_OFF_VALUE,
@@ -56,17 +56,6 @@ def test_specs_pass_check_env_specs(make_env, named_scr):
         assert td["scr", "wheelSpinVel"].shape == (4,)
     else:
         assert td["scr"].shape == (protocol.SCR_FLOATS,)
-
-
-def same_entries(a, b):
-    """The same keys, every leaf the very same tensor, no nested tensordict shared."""
-    assert set(a.keys(True, True)) == set(b.keys(True, True))
-    for key in a.keys(True, True):
-        assert a.get(key) is b.get(key), key
-    for key in a.keys(True):
-        if is_tensor_collection(a.get(key)):
-            assert a.get(key) is not b.get(key), key
-    assert (a.batch_size, a.device) == (b.batch_size, b.device)
 
 
 @pytest.mark.parametrize("named_scr", [False, True])
