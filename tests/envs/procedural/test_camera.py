@@ -4,6 +4,7 @@ import pytest
 import torch
 
 from torchrl_srl.envs.procedural import ProceduralRacingEnv, Track
+from torchrl_srl.envs.procedural.camera import Camera
 from torchrl_srl.envs.procedural.themes import NAMED_THEMES
 
 ROAD_SLOTS = (0, 1, 2)  # road, centre marking, edge line in the camera's palette
@@ -76,3 +77,26 @@ def test_a_car_frame_does_not_depend_on_the_other_cars_rendered_with_it():
     assert torch.equal(env.camera.render(*twice), torch.cat([obs["pixels"]] * 2))
     again = env.camera.render(car.x, car.y, car.heading, index)
     assert torch.equal(again, obs["pixels"])
+
+
+def test_ground_rows_between_control_rows_match_an_exact_projection_of_every_row(stadium):
+    # The camera projects a subset of its ground rows onto the track and interpolates the rest
+    # linearly in depth: exact on a straight, a few mm off in a curve (radius 100 m here).
+    track = Track(stadium, NAMED_THEMES["track1"], torch.device("cpu"))
+    env = ProceduralRacingEnv(track, batch_size=16, pixels=True)
+    every_row = Camera(track, control_row_gap_m=0.0)
+    assert every_row._depth.numel() > env.camera._depth.numel()  # fewer rows projected
+    on_straight = torch.linspace(20.0, 250.0, 8)  # the view (~110 m) stays on the straight
+    in_curve = torch.linspace(420.0, 700.0, 8)
+    obs = env.place_cars(
+        torch.cat([on_straight, in_curve]).double(),
+        track_pos=torch.linspace(-0.9, 0.9, 16).double(),
+        angle=torch.linspace(-0.4, 0.4, 16).double(),
+    )
+    car, index = env._car, env._index
+    exact = every_row.render(car.x, car.y, car.heading, index)
+    differs = (exact != obs["pixels"]).any(1)  # (B, H, W)
+    assert differs[:8].sum() <= 2  # float32 rounding at a texel's edge, at most
+    assert 0 < differs[8:].float().mean() < 1e-3
+    with pytest.raises(ValueError, match="control_row_gap_m"):
+        Camera(track, control_row_gap_m=-1.0)

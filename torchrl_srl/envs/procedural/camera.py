@@ -5,14 +5,16 @@ A pinhole camera ``height_m`` above the road, looking along the car's heading, h
 
 - ground: each pixel row below the horizon is a line on the road plane at a known depth. The
   track coordinates (s, d) of that line are computed exactly (:meth:`Track.project`) at a few
-  control columns and interpolated across the row (a small matmul); each pixel's colour is then
+  control columns of control rows at most 1 m apart in depth, interpolated linearly in depth
+  to the rows between them and across each row (two small matmuls); each pixel's colour is then
   one lookup in a texture over (s, d): road, centre marking (none / dashed / solid), edge lines,
   striped kerbs, verge with mown stripes;
 - sky: a vertical colour gradient and a skyline silhouette (mountains, city, forest, hills or
   dunes) with one landmark, fixed to world bearings, so it turns with the car: one lookup per
   column in a table of whole sky columns;
 - roadside objects: the nearest objects ahead are projected and drawn as two-coloured upright
-  boxes (trunk and crown, post and panel), nearest in front.
+  boxes (trunk and crown, post and panel), nearest in front; only the columns they cover are
+  touched.
 
 Parts of the circuit other than the stretch the car is on are not drawn (the ground is classified
 relative to the nearest stretch only). Output: uint8 (B, 3, size, size).
@@ -29,6 +31,7 @@ rendering a subset of the cars gives exactly their frames from a full batch.
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
 from functools import partial
@@ -43,7 +46,8 @@ from torchrl_srl.envs.procedural.track import Track
 _SKY_BINS = 1440  # skyline resolution: 0.25 degree
 _TEX_S_M = 0.1  # ground texture resolution along the track
 _TEX_D_M = 0.05  # ground texture resolution across the track
-_OBJ_MIN_DEPTH_M = 4.0  # nearer objects are not drawn (keeps them in a band of rows)
+_OBJ_MIN_DEPTH_M = 4.0
+_CONTROL_ROW_GAP_M = 1.0  # default largest depth gap between rows of exact track coordinates  # nearer objects are not drawn (keeps them in a band of rows)
 # The ground texture is tiled along the track to cover points from _BEHIND_M behind the car's
 # own distance s to _AHEAD_M ahead of it (farther points, far off the road at the sides of
 # turns, take the texture's last row): no per-pixel modulo.
@@ -75,6 +79,7 @@ class Camera:
         height_m: float = 2.0,
         horizon_row: int | None = None,
         control_columns: int = 5,
+        control_row_gap_m: float = _CONTROL_ROW_GAP_M,
         view_distance_m: float = 90.0,
     ) -> None:
         if sys.byteorder != "little":
@@ -90,15 +95,31 @@ class Camera:
         dev = track.device
         theme = track.theme
         self.focal_px = (size / 2) / math.tan(math.radians(fov_deg) / 2)
-        # Ground rows (R of them) at their depths, control columns at their lateral offsets,
-        # shaped (R, 1, C) to broadcast over the cars in dim 1.
+        # Ground rows (R of them) at their depths. Their track coordinates are computed exactly
+        # at control points, interpolated linearly in depth between control rows (exact on
+        # straights, where the coordinates are affine in depth along a pixel column; off by
+        # gap^2 / (8 radius) in a curve: < 5 mm for the default 1 m gap and radii above 25 m;
+        # a gap of 0 makes every row a control row) and linearly across a row between control
+        # columns.
         rows = torch.arange(self.horizon_row, size, dtype=torch.float64) + 0.5 - self.horizon_row
-        depth = self.focal_px * height_m / rows  # (R,)
+        depth = self.focal_px * height_m / rows  # (R,), far to near
+        if not control_row_gap_m >= 0:
+            raise ValueError(f"control_row_gap_m must be >= 0, got {control_row_gap_m!r}")
+        control_rows = _control_rows(depth.tolist(), control_row_gap_m)
+        pairs, weights = _depth_interpolation(depth, control_rows)  # (2, R) each
+        self._row_pairs = pairs.reshape(-1).to(dev)
+        # Texture units (texels) folded in: plane 0 is s, plane 1 d; (plane, pair, R, 1, 1).
+        scale = torch.tensor([1.0 / _TEX_S_M, 1.0 / _TEX_D_M], dtype=torch.float64)
+        weights = scale.view(2, 1, 1) * weights
+        self._row_weights = weights.view(2, 2, -1, 1, 1).to(dev, torch.float32)
+        depth = depth[control_rows]
+        # Control rows at their depths, control columns at their lateral offsets, shaped
+        # (Rc, 1, C) to broadcast over the cars in dim 1.
         ctrl_x = torch.linspace(-size / 2, size / 2, control_columns, dtype=torch.float64)
-        lateral = -ctrl_x.view(1, -1) * depth.view(-1, 1) / self.focal_px  # (R, C), + left
+        lateral = -ctrl_x.view(1, -1) * depth.view(-1, 1) / self.focal_px  # (Rc, C), + left
         self._depth = depth.view(-1, 1, 1).to(dev, torch.float32)
         self._lateral = lateral.unsqueeze(1).to(dev, torch.float32)
-        # Centre-line samples from the car to each row: the projection's starting guess.
+        # Centre-line samples from the car to each control row: the projection's starting guess.
         self._depth_steps = (
             torch.round(depth / track.spacing_m).view(-1, 1, 1).to(dev, torch.float32)
         )
@@ -130,7 +151,10 @@ class Camera:
         start = min(end, max(0, math.floor(highest_top - 0.5)))
         self._band = slice(start, end)
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
-        self._band_rows = rows.view(-1, 1, 1)
+        self._band_rows = rows.view(-1, 1)
+        self._obj_row_offset = torch.tensor(self.horizon_row - 0.5, device=dev)
+        self._obj_high_t = torch.tensor(self._obj_high, device=dev)
+        self._obj_low_t = torch.tensor(self._obj_low, device=dev)
         self._work_cache: dict[torch.device, dict] = {}
         # Scratch tensors of a frame: shape, the car dim marked -1 (see _work).
         ground_pixels = (size - self.horizon_row) * size
@@ -138,7 +162,6 @@ class Camera:
             "colour": ((size, -1, size), torch.float32),
             "image": ((-1, 3, size, size), torch.uint8),
             "ground": ((2, -1, ground_pixels), torch.float32),
-            "below": ((2, end - start, -1, size), torch.float32),
         }
 
     # Precomputation -------------------------------------------------------------------------------
@@ -237,7 +260,7 @@ class Camera:
         self._obj_top = style.height_m - self.height_m
         self._obj_split = style.height_m * style.split - self.height_m
         heights = [-self._obj_top, -self._obj_split, self.height_m]
-        self._obj_heights = torch.tensor(heights, device=track.device).view(3, 1, 1)
+        self._obj_heights = torch.tensor(heights, device=track.device).view(3, 1)
         self._view_distance_m = view_distance_m
 
     # Rendering ----------------------------------------------------------------------------------
@@ -301,21 +324,22 @@ class Camera:
         pose = torch.stack([x, y, cos_h, sin_h]).to(torch.float32).view(4, 1, -1, 1)
         x32, y32, cos_h, sin_h = pose.unbind(0)
         px = torch.addcmul(x32, self._lateral, sin_h, value=-1.0).addcmul_(self._depth, cos_h)
-        py = torch.addcmul(y32, self._lateral, cos_h).addcmul_(self._depth, sin_h)  # (R, B, C)
+        py = torch.addcmul(y32, self._lateral, cos_h).addcmul_(self._depth, sin_h)  # (Rc, B, C)
         _, s_pt, d_pt, _ = self.track.project(
             px, py, index.view(1, -1, 1), self._depth_steps, iterations=1, with_index=False
         )
-        # Texture coordinates at the control columns: rows from a whole number of pattern
+        # Texture coordinates at the control points: rows from a whole number of pattern
         # periods behind the car, so that the tiled texture needs no modulo.
         base = self._texture_base.index_select(0, index).view(1, -1, 1)
-        controls = torch.stack([s_pt.sub_(base), d_pt])  # (2, R, B, C), metres
-        controls[0].mul_(1.0 / _TEX_S_M)
-        controls[1].mul_(1.0 / _TEX_D_M)
-        # One 2-D matmul (a batched one over (R, B) would be many tiny products).
+        controls = torch.stack([s_pt.sub_(base), d_pt])  # (2, Rc, B, C), metres
+        # Into every ground row (R, in texels) from the two control rows around it, elementwise
+        # (so that a car's frame does not depend on the others'), then across each row with one
+        # 2-D matmul (a batched one over (R, B) would be many tiny products).
+        n_rows = self._row_weights.shape[2]
+        pairs = controls.index_select(1, self._row_pairs).view(2, 2, n_rows, *controls.shape[2:])
+        at_rows = pairs.mul_(self._row_weights).sum(1)  # (2, R, B, C)
         ground = work["ground"]
-        torch.mm(
-            controls.view(-1, controls.shape[-1]), self._interp, out=ground.view(-1, self.size)
-        )
+        torch.mm(at_rows.view(-1, controls.shape[-1]), self._interp, out=ground.view(-1, self.size))
         rows, cols = ground.unbind(0)
         rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
         texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
@@ -341,22 +365,55 @@ class Camera:
             (self._col_px - centre_col.unsqueeze(-1)).abs_() - half.unsqueeze(-1)
         ).clamp_(min=0.0)
         near = (depth.unsqueeze(-1) + uncovered * 1e9).min(dim=1)
-        inv = inv_depth.gather(1, near.indices)
-        # Push the span of uncovered columns off the image.
-        missing = torch.sign(near.values - 1e8).clamp_(min=0.0) * 1e6
+        # Only the covered columns are drawn (a fraction of the frame's): their band of rows is
+        # gathered into a strip (rows, n), drawn over and written back.
+        covered = (near.values < 1e8).view(-1).nonzero().squeeze(-1)
+        inv = inv_depth.gather(1, near.indices).view(-1).index_select(0, covered)
         # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
         # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
         # Rows of the top, the split and the bottom: horizon + (-top, -split, height) * inv.
-        bounds = torch.addcmul(missing.sub_(0.5), self._obj_heights, inv).add_(self.horizon_row)
-        first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (B, W)
-        # Upper part between top and split, lower part between split and bottom; two planes
-        # of masks (rows, B, W) in turn.
-        below, below_split = work["below"].unbind(0)
-        torch.sub(self._band_rows, first_split, out=below_split).clamp_(0.0, 1.0)
-        upper = torch.sub(self._band_rows, first_top, out=below).clamp_(0.0, 1.0)
-        band.lerp_(band.new_tensor(self._obj_high), upper.sub_(below_split))
-        below_bottom = torch.sub(self._band_rows, first_bottom, out=below).clamp_(0.0, 1.0)
-        band.lerp_(band.new_tensor(self._obj_low), below_split.sub_(below_bottom))
+        bounds = torch.addcmul(self._obj_row_offset, self._obj_heights, inv)
+        first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (n,)
+        flat = band.view(band.shape[0], -1)
+        strip = flat.index_select(1, covered)
+        # Upper part between top and split, lower part between split and bottom.
+        rows = self._band_rows
+        below_split = torch.sub(rows, first_split).clamp_(0.0, 1.0)
+        upper = torch.sub(rows, first_top).clamp_(0.0, 1.0).sub_(below_split)
+        strip.lerp_(self._obj_high_t, upper)
+        below_bottom = torch.sub(rows, first_bottom).clamp_(0.0, 1.0)
+        strip.lerp_(self._obj_low_t, below_split.sub_(below_bottom))
+        flat.index_copy_(1, covered, strip)
+
+
+def _control_rows(depth: list[float], gap_m: float) -> list[int]:
+    """Rows (of ``depth``, far to near) whose track coordinates are computed, the others
+    interpolated: the first and last, and every row that leaves a gap in depth > ``gap_m``
+    between the control rows around it otherwise."""
+    chosen = [0]
+    for row in range(1, len(depth) - 1):
+        if depth[chosen[-1]] - depth[row + 1] > gap_m:
+            chosen.append(row)
+    return [*chosen, len(depth) - 1] if len(depth) > 1 else chosen
+
+
+def _depth_interpolation(
+    depth: torch.Tensor, control_rows: list[int]
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each row (of ``depth``) linear in depth between the two control rows around it: the
+    positions in ``control_rows`` of those two, (2, rows) long, and their weights, (2, rows)."""
+    pairs = torch.zeros(2, len(depth), dtype=torch.long)
+    weights = torch.zeros(2, len(depth), dtype=torch.float64)
+    weights[0] = 1.0  # control rows: their own coordinates
+    pairs[0] = pairs[1] = torch.tensor(
+        [max(j for j, c in enumerate(control_rows) if c <= row) for row in range(len(depth))]
+    )
+    for j, (far, near) in enumerate(itertools.pairwise(control_rows)):
+        for row in range(far + 1, near):
+            w_far = float((depth[row] - depth[near]) / (depth[far] - depth[near]))
+            pairs[:, row] = torch.tensor([j, j + 1])
+            weights[:, row] = torch.tensor([w_far, 1.0 - w_far])
+    return pairs, weights
 
 
 def _common_period(periods: list[float]) -> float:
