@@ -341,11 +341,13 @@ class Camera:
         ground = work["ground"]
         torch.mm(at_rows.view(-1, controls.shape[-1]), self._interp, out=ground.view(-1, self.size))
         rows, cols = ground.unbind(0)
-        rows = rows.clamp_(0.0, self._tex_rows - 1).floor_()
-        texel = cols.abs_().clamp_(max=self._tex_cols - 1).floor_().add_(rows, alpha=self._tex_cols)
-        # The texel indices as int32 over the rows' plane, which is no longer needed.
-        texel = rows.view(torch.int32).copy_(texel).view(-1)
-        torch.index_select(self._texture, 0, texel, out=out)
+        rows = rows.clamp_(0.0, self._tex_rows - 1)
+        cols = cols.abs_().clamp_(max=self._tex_cols - 1)
+        # Both as int32, each over its own float32 (same size, element by element): truncation
+        # is their floor, both being >= 0. Then the texel index, in int32 too.
+        rows = rows.view(torch.int32).copy_(rows)
+        texel = cols.view(torch.int32).copy_(cols).add_(rows, alpha=self._tex_cols)
+        torch.index_select(self._texture, 0, texel.view(-1), out=out)
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
@@ -359,16 +361,14 @@ class Camera:
         inv_depth = self.focal_px / depth.clamp(min=_OBJ_MIN_DEPTH_M)
         centre_col = -lateral * inv_depth  # pixels from the image centre, + right
         half = self._obj_half_width * inv_depth * visible  # invisible objects cover nothing
-        # Per column, the nearest object covering it (B, K, W) -> (B, W): depth where covered,
-        # depth + 1e9 elsewhere.
-        uncovered = torch.sign(
-            (self._col_px - centre_col.unsqueeze(-1)).abs_() - half.unsqueeze(-1)
-        ).clamp_(min=0.0)
-        near = (depth.unsqueeze(-1) + uncovered * 1e9).min(dim=1)
+        # Per column, the depth of the nearest object covering it (B, K, W) -> (B, W): depth
+        # where covered, depth + 1e9 elsewhere.
+        uncovered = (self._col_px - centre_col.unsqueeze(-1)).abs_().gt_(half.unsqueeze(-1))
+        near = uncovered.mul_(1e9).add_(depth.unsqueeze(-1)).amin(dim=1).view(-1)
         # Only the covered columns are drawn (a fraction of the frame's): their band of rows is
         # gathered into a strip (rows, n), drawn over and written back.
-        covered = (near.values < 1e8).view(-1).nonzero().squeeze(-1)
-        inv = inv_depth.gather(1, near.indices).view(-1).index_select(0, covered)
+        covered = (near < 1e8).nonzero().squeeze(-1)
+        inv = near.index_select(0, covered).reciprocal_().mul_(self.focal_px)  # visible: > 4 m
         # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
         # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
         # Rows of the top, the split and the bottom: horizon + (-top, -split, height) * inv.
