@@ -336,3 +336,27 @@ def test_step_output_is_complete_and_step_mdp_matches_torchrls():
         dones += int(td["done"].sum())
         td = env.maybe_reset(td)
     assert dones > 0
+
+
+@pytest.mark.parametrize("track", ["track2", "pretrain"])
+def test_new_episodes_start_at_the_track_coordinates_of_the_cars_pose(track):
+    # A reset observes its cars at the coordinates they were placed at, without projecting them
+    # back onto the track: the projection of their pose gives the same to rounding.
+    env = ProceduralRacingEnv(track, batch_size=32, pixels=False)
+    env.set_seed(7)
+    for partial in (False, True):
+        td = env.reset()
+        if partial:  # half the cars restart after driving a while
+            for _ in range(5):
+                td = env.step(td.set("action", torch.full((32,), 4)))["next"]
+            td = env.reset(td.set("_reset", torch.rand(32, 1) < 0.5))
+        car, trk = env._car, env.track
+        index, s, d, heading = trk.project(car.x, car.y, env._index)
+        angle = torch.remainder(car.heading - heading + math.pi, 2 * math.pi) - math.pi
+        assert torch.allclose(td[TRACK_POS_KEY].squeeze(-1).double(), d / trk.half_width_m)
+        assert torch.allclose(td[ANGLE_KEY].squeeze(-1).double(), angle, atol=1e-6)
+        gap = torch.remainder(td[DISTANCE_KEY].squeeze(-1).double() - s, trk.length_m)
+        assert torch.minimum(gap, trk.length_m - gap).max() < 1e-3
+        samples = trk.centre.shape[0]
+        off = torch.remainder(env._index - index, samples)
+        assert torch.minimum(off, samples - off).max() <= 1  # nearest sample, or its neighbour

@@ -103,6 +103,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             "_angle",
             "_last_obs",
             "_pending",
+            "_placed",
         }
     )
 
@@ -169,6 +170,9 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         # The new episodes of the cars a step finished, observed in that step's pass
         # (see :meth:`maybe_reset`); None once anything else touched the cars or the seed.
         self._pending: _PendingStarts | None = None
+        # (s, track_pos, angle) of every car as last placed, (3, B): the track coordinates of
+        # the cars just started.
+        self._placed: torch.Tensor | None = None
         self.observation_spec = make_observation_spec(batch, pixels=self.pixels, device=dev)
         self._observation_keys = tuple(self.observation_spec.keys(True, True))
         self.action_spec = make_action_spec(batch, device=dev)
@@ -189,7 +193,10 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             if mask.all():
                 mask = None  # the same draws and placement as a full reset
         self._start_episodes(mask)
-        if mask is None or self._last_obs is None:
+        if mask is None:  # every car just placed: their coordinates as placed
+            obs = self._last_obs = self._observe_cars(torch.arange(self._n, device=self.device))
+            return self._tensordict(obs)
+        if self._last_obs is None:
             return self._observe()
         # A partial reset observes only the new starts; TorchRL keeps the other cars' entries
         # (given here as last returned, for a reset input that does not carry them).
@@ -309,12 +316,12 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         generator is left as it was; the state it would have after the draws is kept."""
         g = self._generator
         before = g.get_state()
-        fresh, index = self._fresh_cars(*self._draw_starts())
+        fresh, index, placed = self._fresh_cars(*self._draw_starts())
         after = g.get_state()
         g.set_state(before)
         ids = mask.nonzero().squeeze(-1)
         car = fresh.select(ids)
-        located = self._track_coordinates(car, index[ids])
+        located = self._start_coordinates(index.index_select(0, ids), placed, ids)
         return _PendingStarts(mask, ids, fresh, index, after, car, *located, obs={})
 
     def _commit_starts(self, pending: _PendingStarts) -> None:
@@ -356,14 +363,17 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         return self._observe()
 
     def _place(self, s, track_pos, angle, speed, mask) -> None:
-        self._commit_place(*self._fresh_cars(s, track_pos, angle, speed), mask)
+        fresh, index, self._placed = self._fresh_cars(s, track_pos, angle, speed)
+        self._commit_place(fresh, index, mask)
 
-    def _fresh_cars(self, s, track_pos, angle, speed) -> tuple[CarState, torch.Tensor]:
-        """Every car placed at (s, track_pos, angle, speed), and its nearest centre sample."""
+    def _fresh_cars(self, s, track_pos, angle, speed) -> tuple[CarState, torch.Tensor, ...]:
+        """Every car placed at (s, track_pos, angle, speed), its nearest centre sample, and its
+        (s, track_pos, angle) as placed, (3, B) (the track coordinates of a car just placed)."""
         s = torch.remainder(s, self.track.length_m)
         x, y, track_heading = self.track.pose_at(s, track_pos * self.track.half_width_m)
         fresh = CarState.at_rest(x, y, track_heading + angle, speed, self.car_params)
-        return fresh, self.track.index_at(s)
+        placed = torch.stack(torch.broadcast_tensors(s, track_pos, angle))
+        return fresh, self.track.index_at(s), placed
 
     def _commit_place(self, fresh: CarState, index: torch.Tensor, mask) -> None:
         self._pending = None
@@ -406,20 +416,23 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         self._on_road = track_pos.abs() <= 1.0
         return car, index, s, track_pos, angle
 
-    def _track_coordinates(self, car: CarState, hint: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        """(index, s, track_pos, angle, on_road) of cars just placed on the road (no barrier)."""
-        track = self.track
-        index, s, d, track_heading = track.project(car.x, car.y, hint)
-        s = torch.remainder(s, track.length_m)
-        track_pos = d / track.half_width_m
-        angle = torch.remainder(car.heading - track_heading + math.pi, 2 * math.pi) - math.pi
+    @staticmethod
+    def _start_coordinates(
+        index: torch.Tensor, placed: torch.Tensor, ids: torch.Tensor
+    ) -> tuple[torch.Tensor, ...]:
+        """(index, s, track_pos, angle, on_road) of the cars ``ids`` just placed (``placed``
+        from :meth:`_fresh_cars`, ``index`` theirs): the coordinates they were placed at, which
+        projecting their pose back onto the track gives to rounding (pinned by a test)."""
+        s, track_pos, angle = placed.index_select(1, ids).unbind(0)
+        angle = torch.remainder(angle + math.pi, 2 * math.pi) - math.pi
         return index, s, track_pos, angle, track_pos.abs() <= 1.0
 
     def _observe_cars(self, ids: torch.Tensor) -> dict[NestedKey, torch.Tensor]:
-        """The observation of the cars ``ids`` only, just placed on the road (no barrier check),
+        """The observation of the cars ``ids`` only, just started by :meth:`_start_episodes`,
         updating their track coordinates."""
         car = self._car.select(ids)
-        index, s, track_pos, angle, on_road = self._track_coordinates(car, self._index[ids])
+        located = self._start_coordinates(self._index.index_select(0, ids), self._placed, ids)
+        index, s, track_pos, angle, on_road = located
         self._index = self._index.index_copy(0, ids, index)
         self._s = self._s.index_copy(0, ids, s)
         self._angle = self._angle.index_copy(0, ids, angle)
