@@ -81,35 +81,36 @@ class RangeFinders:
         params = self._table.index_select(1, pieces.view(-1)).view(10, pieces.shape[0], 1, -1)
         ax, ay, ex, ey, cx, cy, minus_r2, side, lam_offset, tolerance = params.unbind(0)
         # Relative to the car (at the origin): a beam o + t u meets the chord a + lam e at
-        # t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e).
+        # t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e). The (car, beam,
+        # piece) tensors are formed in place where they can be: fewer of them to keep in cache.
         ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
         ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
         cross_ae = ax * ey - ay * ex
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
-        denom = ux * ey - uy * ex
+        denom = torch.mul(ux, ey).sub_(uy * ex)
         inv = denom.reciprocal()  # parallel beams: inf, and the tests below fail
         # Straight edges; a small tolerance at the ends, so that a beam through the joint of two
         # pieces hits one of them.
         t_line = cross_ae * inv
-        lam = torch.addcmul(lam_offset, ax * uy - ay * ux, inv)
-        line_ok = ((lam - 0.5).abs_() <= 0.5 + 1e-6) & (t_line > _EPS)
+        lam = torch.mul(ax, uy).sub_(ay * ux).mul_(inv).add_(lam_offset)
+        line_ok = (lam.sub_(0.5).abs_() <= 0.5 + 1e-6).logical_and_(t_line > _EPS)
         best = torch.where(line_ok, t_line, _MISS)
         # Arc edges: |t u - c| = radius, t = b +- sqrt(b^2 - |c|^2 + r^2) with b = u . c. A root
         # is on the arc if it lies on the arc's side of the chord: side * cross(e, t u - a) =
         # -side (t denom + cross(e, a)) >= -tol, that is side * denom * t <= tol + side *
         # cross(a, e). |c|^2 - r^2 is formed in float64 because it cancels badly for large radii.
-        b = ux * cx + uy * cy
-        disc = b * b - (cx * cx + cy * cy + minus_r2)
+        b = torch.mul(ux, cx).add_(uy * cy)
+        disc = torch.mul(b, b).sub_(cx * cx + cy * cy + minus_r2)
         root = disc.clamp(min=0.0)
         # A beam that misses the circle (disc < 0): both roots pushed far out of range (any disc
         # below -1e-15 m^2, under float64's resolution of b^2, gives a push above 1000 m).
-        b.add_(disc - root, alpha=-1e18)
+        b.add_(disc.sub_(root), alpha=-1e18)
         root.sqrt_()
-        side_denom = side * denom
+        side_denom = denom.mul_(side)
         limit = torch.addcmul(tolerance, side, cross_ae)
-        for t in (b - root, b + root):
-            ok = (side_denom * t <= limit) & (t > _EPS)
+        for t in (b - root, b.add_(root)):
+            ok = (side_denom * t <= limit).logical_and_(t > _EPS)
             best = torch.minimum(best, torch.where(ok, t, _MISS))
         reading = best.amin(-1).clamp_(max=self.range_m)
         return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
