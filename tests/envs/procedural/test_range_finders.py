@@ -94,3 +94,20 @@ def test_range_finders_cap_at_200_m(stadium):
     readings, _ = _readings(stadium, 10.0, track_pos=0.0)
     # Straight ahead on a 400 m straight: nothing within range.
     assert readings[TRACK_SENSOR_ANGLES_DEG.index(0.0)].item() == pytest.approx(200.0)
+
+
+@pytest.mark.parametrize(("track_pos", "angle"), [(0.0, 0.0), (0.5, 0.3), (-0.7, -0.5)])
+def test_range_finders_are_exact_on_a_track_of_arcs_only(ring, track_pos, angle):
+    # A circle (no straight piece at all): every beam, in every direction, hits an arc edge.
+    radius_m = 1.0 / ring.segments[0].curvature
+    hw = ring.width_m / 2
+    readings, _ = _readings(ring, 100.0, track_pos, angle=angle)
+    rho = radius_m - track_pos * hw  # left turn: positive d_c is towards the centre
+    for beam, reading in zip(ANGLES, readings.tolist(), strict=True):
+        # Car at (0, -rho) from the centre, heading +x turned by the car's angle.
+        ux, uy = math.cos(beam + angle), math.sin(beam + angle)
+        hits = [
+            _ray_circle(0.0, -rho, ux, uy, radius_m - hw),
+            _ray_circle(0.0, -rho, ux, uy, radius_m + hw),
+        ]
+        assert reading == pytest.approx(min(min(hits), 200.0), rel=1e-5, abs=1e-4), beam

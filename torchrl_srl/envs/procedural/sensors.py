@@ -4,7 +4,8 @@ Beams leave the car's centre at ``TRACK_SENSOR_ANGLES_DEG`` relative to its head
 the left) and stop at the first road edge they cross, at most ``TRACK_SENSOR_RANGE_M`` away. The
 edges are exact: line segments along straights and circular arcs along turns, so the readings are
 exact on both (no ray marching). Only edge pieces within a window of arc length around the car are
-tested, so the cost does not grow with the lap length. While the car is off the road (|d| > half
+tested, each by its own kind's test (straights and arcs are kept apart), so the cost does not grow
+with the lap length. While the car is off the road (|d| > half
 width) every reading is ``TRACK_OFF_VALUE`` (-1), as in the paper and in SCR. Readings are in
 metres; :func:`torchrl_srl.envs.normalisation.normalise_track` scales them for the network.
 """
@@ -38,30 +39,44 @@ class RangeFinders:
         self.angles = torch.tensor(
             [math.radians(a) for a in angles_deg], dtype=torch.float64, device=track.device
         )
-        self._offsets = torch.arange(track.edge_window, device=track.device)
-        # Edge pieces as one (10, P + window, 2) table, the first ``window`` pieces repeated at the
-        # end (no modulo needed). Per piece and side: start a, chord e = b - a, arc centre, -r^2,
-        # the arc's side of its chord, and two terms that make each kind of piece fail the other
-        # kind's test: an offset of the chord parameter (arcs: out of [0, 1]) and the 1 mm
-        # tolerance past an arc's ends (straights: -1e30, no root is ever on them). Finite
-        # sentinels, not NaN: NaN (and sqrt of a negative) take slow paths on CPU.
+        # Straight and arc edge pieces in two tables, each tested only with its own kind's
+        # test: per kind, the pieces of that kind in each centre sample's window (consecutive in
+        # the kind's own order) start at ``first`` and are at most ``window`` long; a window
+        # that holds fewer also tests the next few pieces of that kind, which changes nothing
+        # (a beam from the road leaves it through an edge within the window first). Per piece
+        # and side, rows (k, pieces + window, 2), the first ``window`` pieces repeated at the
+        # end (no modulo needed): start a, chord e = b - a; arcs also their centre, -r^2, the
+        # arc's side of its chord and a 1 mm tolerance past their ends. Finite values only: NaN
+        # (and sqrt of a negative) take slow paths on CPU.
         edges = track.edges
-        is_arc = edges["is_arc"]
         chord = edges["b"] - edges["a"]
-        table = torch.cat(
+        params = torch.cat(
             [
                 edges["a"].permute(2, 0, 1),
                 chord.permute(2, 0, 1),
                 edges["centre"].permute(2, 0, 1),
                 -(edges["radius"] ** 2).unsqueeze(0),
                 edges["side"].unsqueeze(0),
-                torch.where(is_arc, 1e6, 0.0).unsqueeze(0),
-                torch.where(is_arc, 1e-3 * chord.norm(dim=-1), -1e30).unsqueeze(0),
+                (1e-3 * chord.norm(dim=-1)).unsqueeze(0),
             ]
-        )
-        table = torch.cat([table, table[:, : track.edge_window]], 1)
-        self._table = table.contiguous()
-        self._first = track.edge_first
+        )  # (9, P, 2)
+        is_arc = edges["is_arc"][:, 0]
+        dev = track.device
+        self._kinds = {}
+        for kind, rows in (("line", 4), ("arc", 9)):
+            members = is_arc if kind == "arc" else ~is_arc
+            ids = members.nonzero().squeeze(-1)
+            if ids.numel() == 0:
+                continue
+            first, window = _kind_windows(members, track.edge_first, track.edge_window)
+            table = params[:rows].index_select(1, ids)
+            reps = -(-(ids.numel() + window) // ids.numel())  # whole copies, then cut
+            table = torch.cat([table] * reps, 1)[:, : ids.numel() + window]
+            self._kinds[kind] = (
+                table.contiguous(),
+                first.to(dev),
+                torch.arange(window, device=dev),
+            )
 
     def __call__(
         self,
@@ -76,30 +91,54 @@ class RangeFinders:
         In float64 throughout, on (car, beam, piece) tensors of a few thousand elements, where
         the cost is mostly the number of tensor operations.
         """
-        pieces = self._first[index].unsqueeze(-1) + self._offsets  # (B, M), padded table
-        # (10, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
-        params = self._table.index_select(1, pieces.view(-1)).view(10, pieces.shape[0], 1, -1)
-        ax, ay, ex, ey, cx, cy, minus_r2, side, lam_offset, tolerance = params.unbind(0)
-        # Relative to the car (at the origin): a beam o + t u meets the chord a + lam e at
-        # t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e). The (car, beam,
-        # piece) tensors are formed in place where they can be: fewer of them to keep in cache.
         ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
-        ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
-        cross_ae = ax * ey - ay * ex
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
-        denom = torch.mul(ux, ey).sub_(uy * ex)
-        inv = denom.reciprocal()  # parallel beams: inf, and the tests below fail
-        # Straight edges; a small tolerance at the ends, so that a beam through the joint of two
-        # pieces hits one of them.
+        nearest = []
+        for kind, (table, first, offsets) in self._kinds.items():
+            pieces = first[index].unsqueeze(-1) + offsets  # (B, M), padded table
+            # (k, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
+            params = table.index_select(1, pieces.view(-1)).view(len(table), len(index), 1, -1)
+            if kind == "line":
+                nearest.append(self._lines(params, ox, oy, ux, uy))
+            else:
+                nearest.append(self._arcs(params, ox, oy, ux, uy))
+        best = nearest[0] if len(nearest) == 1 else torch.minimum(*nearest)
+        reading = best.clamp_(max=self.range_m)
+        return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
+
+    @staticmethod
+    def _lines(params, ox, oy, ux, uy) -> torch.Tensor:
+        """Nearest hit (B, n_beams) on straight pieces; _MISS where none.
+
+        Relative to the car (at the origin): a beam o + t u meets the chord a + lam e at
+        t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e). The (car, beam, piece)
+        tensors are formed in place where they can be: fewer of them to keep in cache.
+        """
+        ax, ay, ex, ey = params.unbind(0)
+        ax, ay = ax - ox, ay - oy
+        cross_ae = ax * ey - ay * ex
+        inv = torch.mul(ux, ey).sub_(uy * ex).reciprocal_()  # parallel beams: inf, tests fail
         t_line = cross_ae * inv
-        lam = torch.mul(ax, uy).sub_(ay * ux).mul_(inv).add_(lam_offset)
+        # A small tolerance at the ends, so that a beam through the joint of two pieces hits
+        # one of them.
+        lam = torch.mul(ax, uy).sub_(ay * ux).mul_(inv)
         line_ok = (lam.sub_(0.5).abs_() <= 0.5 + 1e-6).logical_and_(t_line > _EPS)
-        best = torch.where(line_ok, t_line, _MISS)
-        # Arc edges: |t u - c| = radius, t = b +- sqrt(b^2 - |c|^2 + r^2) with b = u . c. A root
-        # is on the arc if it lies on the arc's side of the chord: side * cross(e, t u - a) =
-        # -side (t denom + cross(e, a)) >= -tol, that is side * denom * t <= tol + side *
-        # cross(a, e). |c|^2 - r^2 is formed in float64 because it cancels badly for large radii.
+        return torch.where(line_ok, t_line, _MISS).amin(-1)
+
+    @staticmethod
+    def _arcs(params, ox, oy, ux, uy) -> torch.Tensor:
+        """Nearest hit (B, n_beams) on arc pieces; _MISS where none.
+
+        |t u - c| = radius, t = b +- sqrt(b^2 - |c|^2 + r^2) with b = u . c. A root is on the
+        arc if it lies on the arc's side of the chord: side * cross(e, t u - a) = -side (t denom
+        + cross(e, a)) >= -tol, that is side * denom * t <= tol + side * cross(a, e). |c|^2 - r^2
+        is formed in float64 because it cancels badly for large radii.
+        """
+        ax, ay, ex, ey, cx, cy, minus_r2, side, tolerance = params.unbind(0)
+        ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
+        cross_ae = ax * ey - ay * ex
+        denom = torch.mul(ux, ey).sub_(uy * ex)
         b = torch.mul(ux, cx).add_(uy * cy)
         disc = torch.mul(b, b).sub_(cx * cx + cy * cy + minus_r2)
         root = disc.clamp(min=0.0)
@@ -109,8 +148,25 @@ class RangeFinders:
         root.sqrt_()
         side_denom = denom.mul_(side)
         limit = torch.addcmul(tolerance, side, cross_ae)
+        best = None
         for t in (b - root, b.add_(root)):
             ok = (side_denom * t <= limit).logical_and_(t > _EPS)
-            best = torch.minimum(best, torch.where(ok, t, _MISS))
-        reading = best.amin(-1).clamp_(max=self.range_m)
-        return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
+            hit = torch.where(ok, t, _MISS)
+            best = hit if best is None else torch.minimum(best, hit)
+        return best.amin(-1)
+
+
+def _kind_windows(
+    members: torch.Tensor, first: torch.Tensor, window: int
+) -> tuple[torch.Tensor, int]:
+    """For the pieces in ``members`` (P,) bool: per centre sample, the position (in the members'
+    own order) of the first member in the sample's window of ``window`` pieces from ``first``,
+    and the most members any window holds."""
+    n_pieces = len(members)
+    ids = members.nonzero().squeeze(-1)
+    # Members before each piece, over two laps (windows wrap past the last piece).
+    before = torch.cumsum(torch.cat([members, members]).long(), 0) - torch.cat([members] * 2).long()
+    start = before[first]
+    count = before[first + window] - start if window < n_pieces else None
+    most = int(count.max()) if count is not None else len(ids)
+    return start % len(ids), min(most, len(ids))
