@@ -89,7 +89,7 @@ class RangeFinders:
         """Readings (B, n_beams) for cars at (x, y, heading), nearest centre sample ``index``.
 
         In float64 throughout, on (car, beam, piece) tensors of a few thousand elements, where
-        the cost is mostly the number of tensor operations.
+        the cost is the number of tensor operations and their size.
         """
         ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
