@@ -6,7 +6,7 @@ A pinhole camera ``height_m`` above the road, looking along the car's heading, h
 - ground: each pixel row below the horizon is a line on the road plane at a known depth. The
   track coordinates (s, d) of that line are computed exactly (:meth:`Track.project`) at a few
   control columns of control rows at most 1 m apart in depth, interpolated linearly in depth
-  to the rows between them and across each row (two small matmuls); each pixel's colour is then
+  to the rows between them and across each row (a small matmul); each pixel's colour is then
   one lookup in a texture over (s, d): road, centre marking (none / dashed / solid), edge lines,
   striped kerbs, verge with mown stripes;
 - sky: a vertical colour gradient and a skyline silhouette (mountains, city, forest, hills or
@@ -46,8 +46,8 @@ from torchrl_srl.envs.procedural.track import Track
 _SKY_BINS = 1440  # skyline resolution: 0.25 degree
 _TEX_S_M = 0.1  # ground texture resolution along the track
 _TEX_D_M = 0.05  # ground texture resolution across the track
-_OBJ_MIN_DEPTH_M = 4.0
-_CONTROL_ROW_GAP_M = 1.0  # default largest depth gap between rows of exact track coordinates  # nearer objects are not drawn (keeps them in a band of rows)
+_OBJ_MIN_DEPTH_M = 4.0  # nearer objects are not drawn (keeps them in a band of rows)
+_CONTROL_ROW_GAP_M = 1.0  # default largest depth gap between rows of exact track coordinates
 # The ground texture is tiled along the track to cover points from _BEHIND_M behind the car's
 # own distance s to _AHEAD_M ahead of it (farther points, far off the road at the sides of
 # turns, take the texture's last row): no per-pixel modulo.
