@@ -153,6 +153,8 @@ class Camera:
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
         self._band_rows = rows.view(-1, 1)
         self._obj_row_offset = torch.tensor(self.horizon_row - 0.5, device=dev)
+        # As 0-dim tensors: scalar-first arithmetic goes through a slower Python path.
+        self._focal_t = torch.tensor(self.focal_px, device=dev)
         self._obj_high_t = torch.tensor(self._obj_high, device=dev)
         self._obj_low_t = torch.tensor(self._obj_low, device=dev)
         self._work_cache: dict[torch.device, dict] = {}
@@ -358,7 +360,7 @@ class Camera:
         depth = (rx * cos_h + ry * sin_h).to(torch.float32)
         lateral = (ry * cos_h - rx * sin_h).to(torch.float32)
         visible = (depth > _OBJ_MIN_DEPTH_M) & (depth < self._view_distance_m)
-        inv_depth = self.focal_px / depth.clamp(min=_OBJ_MIN_DEPTH_M)
+        inv_depth = torch.div(self._focal_t, depth.clamp(min=_OBJ_MIN_DEPTH_M))
         centre_col = -lateral * inv_depth  # pixels from the image centre, + right
         half = self._obj_half_width * inv_depth * visible  # invisible objects cover nothing
         # Per column, the depth of the nearest object covering it (B, K, W) -> (B, W): depth

@@ -131,7 +131,7 @@ def step(
     # and all four's brake limit (N), off-road resistance, the grip (m/s^2) squared, and the
     # 30% of it always left for cornering, squared.
     surface = _surface_table(p, dtype, x.device).index_select(1, on_road.long())
-    drive_grip_n, brake_grip_n, off_road_coef, grip_sq, min_lateral_sq = surface
+    drive_grip_n, brake_grip_n, off_road_coef, grip_sq, min_lateral_sq = surface.unbind()
     # Everything that does not depend on the speed is hoisted out of the substep loop.
     brake_request_n = brake * p.max_brake_force_n
     inv_mass = 1.0 / p.mass_kg

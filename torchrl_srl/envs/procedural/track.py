@@ -517,7 +517,7 @@ class Track:
         last = float(table.shape[1] - 1)
         for _ in range(iterations):
             # Offset along the track from the sample, (x, y) . t - (sample . t): two fused ops.
-            tx, ty, c = table[2:5].index_select(1, idx.long().reshape(-1)).view(3, *shape)
+            tx, ty, c = table[2:5].index_select(1, idx.long().reshape(-1)).view(3, *shape).unbind()
             jump = torch.addcmul(c, x, tx).addcmul_(y, ty).mul_(1.0 / self.spacing_m).round_()
             idx = torch.add(idx, jump).clamp_(0.0, last)
         cols = table.index_select(1, idx.long().reshape(-1)).view(8, *shape)
@@ -532,7 +532,7 @@ class Track:
         # 1 - t^2/3 + t^4/5 (error < t^6/7 < 1e-9 for radii above 10 m).
         # Points beyond an arc's centre (far off the road) would divide by <= 0: clamp, so that
         # they come out finite, far from the road, instead of NaN.
-        one_minus_kl = torch.clamp(1.0 - k * lateral, min=1e-3)
+        one_minus_kl = torch.rsub(k * lateral, 1.0).clamp_(min=1e-3)  # 1 - k l
         k_along = k * along
         k_rho = torch.hypot(k_along, one_minus_kl)
         square = torch.addcmul(lateral * lateral, along, along)
