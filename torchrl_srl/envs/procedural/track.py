@@ -507,7 +507,8 @@ class Track:
         seen from ``hint``, so that s along an image row is continuous; wrap it with
         ``remainder(s, length_m)`` for the distance from the start line. Each iteration jumps to
         the sample nearest the point's along-track offset; the last step uses the sample's
-        curvature, so d and s are exact on straights and constant-radius arcs. The hint must be
+        curvature, so d and s are exact on straights and constant-radius arcs; the iterations stop
+        early once no point moves (the rest would not change anything). The hint must be
         within ~150 m of the answer. Works in the dtype of ``x`` (float32 for the camera's many
         points), without ``torch.where`` and on contiguous operands (both slow on CPU).
         """
@@ -515,10 +516,12 @@ class Track:
         shape = x.shape
         idx = (hint.to(x.dtype) + (self._pad + hint_offset)).expand(shape)
         last = float(table.shape[1] - 1)
-        for _ in range(iterations):
+        for iteration in range(iterations):
             # Offset along the track from the sample, (x, y) . t - (sample . t): two fused ops.
             tx, ty, c = table[2:5].index_select(1, idx.long().reshape(-1)).view(3, *shape).unbind()
             jump = torch.addcmul(c, x, tx).addcmul_(y, ty).mul_(1.0 / self.spacing_m).round_()
+            if iteration < iterations - 1 and not jump.any():
+                break  # at the nearest sample already: the other iterations would not move
             idx = torch.add(idx, jump).clamp_(0.0, last)
         cols = table.index_select(1, idx.long().reshape(-1)).view(8, *shape)
         px, py, tx, ty, _, k, s0, h0 = cols.unbind(0)
