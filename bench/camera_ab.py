@@ -17,7 +17,6 @@ import argparse
 import importlib.util
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -37,11 +36,12 @@ def load_camera_module(rev: str):
         ).stdout
     except subprocess.CalledProcessError as err:
         raise SystemExit(f"--base {rev!r}: git show failed: {err.stderr.strip()}") from err
-    path = Path(tempfile.mkdtemp()) / "camera_base.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("camera_base", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "camera_base.py"
+        path.write_text(source)
+        spec = importlib.util.spec_from_file_location("camera_base", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
     return module
 
 
@@ -99,4 +99,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

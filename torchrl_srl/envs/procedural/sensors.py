@@ -62,9 +62,8 @@ class RangeFinders:
         )  # (9, P, 2)
         is_arc = edges["is_arc"][:, 0]
         dev = track.device
-        self._kinds = {}
-        for kind, rows in (("line", 4), ("arc", 9)):
-            members = is_arc if kind == "arc" else ~is_arc
+        self._kinds = []
+        for members, rows, test in ((~is_arc, 4, self._lines), (is_arc, 9, self._arcs)):
             ids = members.nonzero().squeeze(-1)
             if ids.numel() == 0:
                 continue
@@ -72,10 +71,8 @@ class RangeFinders:
             table = params[:rows].index_select(1, ids)
             reps = -(-(ids.numel() + window) // ids.numel())  # whole copies, then cut
             table = torch.cat([table] * reps, 1)[:, : ids.numel() + window]
-            self._kinds[kind] = (
-                table.contiguous(),
-                first.to(dev),
-                torch.arange(window, device=dev),
+            self._kinds.append(
+                (table.contiguous(), first.to(dev), torch.arange(window, device=dev), test)
             )
 
     def __call__(
@@ -95,14 +92,11 @@ class RangeFinders:
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
         nearest = []
-        for kind, (table, first, offsets) in self._kinds.items():
+        for table, first, offsets, test in self._kinds:  # straights, then arcs
             pieces = first[index].unsqueeze(-1) + offsets  # (B, M), padded table
             # (k, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
             params = table.index_select(1, pieces.view(-1)).view(len(table), len(index), 1, -1)
-            if kind == "line":
-                nearest.append(self._lines(params, ox, oy, ux, uy))
-            else:
-                nearest.append(self._arcs(params, ox, oy, ux, uy))
+            nearest.append(test(params, ox, oy, ux, uy))
         best = nearest[0] if len(nearest) == 1 else torch.minimum(*nearest)
         reading = best.clamp_(max=self.range_m)
         return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
@@ -162,11 +156,12 @@ def _kind_windows(
     """For the pieces in ``members`` (P,) bool: per centre sample, the position (in the members'
     own order) of the first member in the sample's window of ``window`` pieces from ``first``,
     and the most members any window holds."""
-    n_pieces = len(members)
-    ids = members.nonzero().squeeze(-1)
+    n_members = int(members.sum())
     # Members before each piece, over two laps (windows wrap past the last piece).
-    before = torch.cumsum(torch.cat([members, members]).long(), 0) - torch.cat([members] * 2).long()
+    doubled = torch.cat([members, members]).long()
+    before = doubled.cumsum(0) - doubled
     start = before[first]
-    count = before[first + window] - start if window < n_pieces else None
-    most = int(count.max()) if count is not None else len(ids)
-    return start % len(ids), min(most, len(ids))
+    if window >= len(members):  # every piece in every window
+        return start % n_members, n_members
+    most = int((before[first + window] - start).max())
+    return start % n_members, min(most, n_members)
