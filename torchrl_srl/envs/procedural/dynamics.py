@@ -106,6 +106,71 @@ class CarState:
         return CarState(x, y, heading, speed_mps, torch.zeros_like(x), spin)
 
 
+#: Rows of a control-inputs table (see :func:`control_inputs`): everything an env step's
+#: integration needs from the driver's controls and the surface, per car.
+CONTROL_INPUTS = (
+    "throttle",  # [0, 1]
+    "kinematic_gain",  # tan(steering angle) / wheelbase, 1/m
+    "fixed_accel",  # brake and rolling resistance, m/s^2 (<= 0)
+    "drive_grip_n",  # the rear tyres' drive limit, N
+    "inv_drive_grip",  # its inverse, 1/N
+    "off_road_coef",  # off-road resistance, N per m/s
+    "grip_sq",  # grip, (m/s^2)^2
+    "min_lateral_sq",  # the 30% of it always left for cornering, squared
+    "lock",  # wheel lock-up under braking, in [-1, 0]
+)
+
+
+def control_inputs(
+    steer: torch.Tensor, accel_brake: torch.Tensor, on_road: torch.Tensor, params: CarParams
+) -> torch.Tensor:
+    """Per-car inputs of :func:`integrate` from the controls and the surface, (len(CONTROL_INPUTS),
+    B) in the dtype of ``steer`` (float64 for the cars' state).
+
+    ``steer`` in [-1, 1] (positive left), ``accel_brake`` in [-1, 1] (positive throttle, negative
+    brake), ``on_road`` bool (B,): the surface under each car. None of it depends on the speed,
+    so a table of every (action, surface) pair (:func:`action_inputs`) serves a whole run.
+    """
+    p = params
+    dtype = steer.dtype
+    accel_brake = accel_brake.to(dtype)
+    throttle = accel_brake.clamp(min=0.0)
+    brake_request_n = accel_brake.clamp(max=0.0).mul_(-p.max_brake_force_n)
+    surface = _surface_table(p, dtype, steer.device).index_select(1, on_road.long())
+    drive_grip_n, brake_grip_n, off_road_coef, grip_sq, min_lateral_sq = surface.unbind()
+    fixed_accel = torch.minimum(brake_request_n, brake_grip_n).add_(p.rolling_resistance_n)
+    fixed_accel.mul_(-1.0 / p.mass_kg)
+    kinematic_gain = torch.tan(steer * p.max_steer_rad).mul_(1.0 / p.wheelbase_m)
+    lock = torch.clamp(brake_request_n / brake_grip_n - 0.7, 0.0, 0.3).mul_(-1.0 / 0.3)
+    rows = {
+        "throttle": throttle,
+        "kinematic_gain": kinematic_gain,
+        "fixed_accel": fixed_accel,
+        "drive_grip_n": drive_grip_n,
+        "inv_drive_grip": drive_grip_n.reciprocal(),
+        "off_road_coef": off_road_coef,
+        "grip_sq": grip_sq,
+        "min_lateral_sq": min_lateral_sq,
+        "lock": lock,
+    }
+    return torch.stack([rows[name] for name in CONTROL_INPUTS])
+
+
+def action_inputs(action_table: torch.Tensor, params: CarParams) -> torch.Tensor:
+    """:func:`control_inputs` of every (action, surface) pair, (len(CONTROL_INPUTS), 2 A):
+    column ``2 a + on_road`` for action ``a`` of ``action_table`` (A, 2) (steer, accel/brake),
+    so that a step's inputs are one lookup (:func:`select_inputs`)."""
+    steer, accel_brake = action_table.repeat_interleave(2, dim=0).unbind(1)
+    on_road = torch.arange(2 * action_table.shape[0], device=action_table.device) % 2 == 1
+    return control_inputs(steer, accel_brake, on_road, params)
+
+
+def select_inputs(table: torch.Tensor, action: torch.Tensor, on_road: torch.Tensor) -> torch.Tensor:
+    """The cars' inputs from an :func:`action_inputs` table: int64 ``action`` and bool
+    ``on_road``, (B,) each."""
+    return table.index_select(1, torch.add(on_road, action, alpha=2))
+
+
 def step(
     state: CarState,
     steer: torch.Tensor,
@@ -119,63 +184,80 @@ def step(
     ``steer`` in [-1, 1] (positive left), ``accel_brake`` in [-1, 1] (positive throttle, negative
     brake), ``on_road`` bool (B,): the surface under each car, held for the whole step.
     """
+    inputs = control_inputs(steer.to(state.x.dtype), accel_brake, on_road, params)
+    return integrate(state, inputs, params, duration_s)
+
+
+def integrate(
+    state: CarState, inputs: torch.Tensor, params: CarParams, duration_s: float
+) -> CarState:
+    """Advance all cars by ``duration_s`` with the constant per-car ``inputs`` of
+    :func:`control_inputs` (or :func:`select_inputs`)."""
     p = params
     substeps = max(1, math.ceil(duration_s / p.max_substep_s - 1e-9))
     dt_s = duration_s / substeps
     x, y, heading, v, r = state.x, state.y, state.heading, state.speed_mps, state.yaw_rate
-    dtype = x.dtype
-    accel_brake = accel_brake.to(dtype)
-    throttle = accel_brake.clamp(min=0.0)
-    brake = accel_brake.clamp(max=0.0).neg_()
-    # Everything set by the surface (road or not) in one lookup: the rear tyres' drive limit
-    # and all four's brake limit (N), off-road resistance, the grip (m/s^2) squared, and the
-    # 30% of it always left for cornering, squared.
-    surface = _surface_table(p, dtype, x.device).index_select(1, on_road.long())
-    drive_grip_n, brake_grip_n, off_road_coef, grip_sq, min_lateral_sq = surface.unbind()
-    # Everything that does not depend on the speed is hoisted out of the substep loop.
-    brake_request_n = brake * p.max_brake_force_n
-    inv_mass = 1.0 / p.mass_kg
-    fixed_accel = torch.minimum(brake_request_n, brake_grip_n).add_(p.rolling_resistance_n)
-    fixed_accel.mul_(-inv_mass)
-    kinematic_gain = torch.tan(steer.to(dtype) * p.max_steer_rad).mul_(1.0 / p.wheelbase_m)
+    (
+        throttle,
+        kinematic_gain,
+        fixed_accel,
+        drive_grip_n,
+        inv_drive_grip,
+        off_road_coef,
+        grip_sq,
+        min_lateral_sq,
+        lock,
+    ) = inputs.unbind(0)
+    consts = _constants(p, x.dtype, x.device)  # 0-dim tensors: one op where a scalar needs two
     yaw_gain = dt_s / p.yaw_time_constant_s
-    ones = torch.ones_like(v)
-    inv_us_sq = 1.0 / p.understeer_speed_mps**2
+    inv_mass = 1.0 / p.mass_kg
     for _ in range(substeps):
         v_safe = v.clamp(min=1.0)
-        drive_request_n = v_safe.reciprocal().mul_(p.power_w).clamp_(max=p.max_drive_force_n)
+        drive_request_n = torch.div(consts["power_w"], v_safe).clamp_(max=p.max_drive_force_n)
         drive_request_n.mul_(throttle)
-        resist_n = (v * p.drag_n_per_mps2).add_(off_road_coef).mul_(v)
+        resist_n = torch.add(off_road_coef, v, alpha=p.drag_n_per_mps2).mul_(v)
         accel = torch.minimum(drive_request_n, drive_grip_n).sub_(resist_n)
         accel = torch.add(fixed_accel, accel, alpha=inv_mass)
         # Friction circle: what the longitudinal force leaves for cornering.
         lateral_grip = torch.addcmul(grip_sq, accel, accel, value=-1.0)
-        lateral_grip = torch.maximum(lateral_grip, min_lateral_sq).sqrt_()
-        yaw_request = (v * kinematic_gain).div_(torch.addcmul(ones, v, v, value=inv_us_sq))
+        lateral_grip = lateral_grip.clamp_(min=min_lateral_sq).sqrt_()
+        yaw_request = (v * kinematic_gain).div_(
+            torch.addcmul(consts["one"], v, v, value=1.0 / p.understeer_speed_mps**2)
+        )
         yaw_limit = lateral_grip.div_(v_safe)
-        yaw_target = torch.clamp(yaw_request, min=-yaw_limit, max=yaw_limit)
+        request = yaw_request.abs()
+        yaw_target = torch.minimum(request, yaw_limit).copysign_(yaw_request)
         r = torch.lerp(r, yaw_target, yaw_gain)
-        # Sliding (asking more than the tyres give) scrubs speed.
-        scrub = yaw_request.abs_().sub_(yaw_limit).mul_(v).mul_(0.1).clamp_(0.0, 3.0)
-        v = torch.add(v, accel.sub_(scrub), alpha=dt_s).clamp_(min=0.0)
+        # Sliding (asking more than the tyres give) scrubs speed: 0.1 v (|request| - limit),
+        # up to 3 m/s^2.
+        scrub = request.sub_(yaw_limit).mul_(v).clamp_(0.0, 30.0)
+        v = torch.add(v, accel.sub_(scrub, alpha=0.1), alpha=dt_s).clamp_(min=0.0)
         heading = torch.add(heading, r, alpha=dt_s)
         step_m = v * dt_s
         x = torch.addcmul(x, step_m, torch.cos(heading))
         y = torch.addcmul(y, step_m, torch.sin(heading))
-    heading = torch.remainder(heading + math.pi, 2 * math.pi) - math.pi
+    heading = torch.remainder(heading + math.pi, 2 * math.pi).sub_(math.pi)
     wheels = _wheel_spin(
         state.wheel_spin_radps,
         v,
         r,
         throttle,
         drive_request_n,
-        drive_grip_n,
-        brake_request_n,
-        brake_grip_n,
+        inv_drive_grip,
+        lock,
+        consts,
         p,
         dt_s * substeps,
     )
     return CarState(x, y, heading, v, r, wheels)
+
+
+@functools.lru_cache(maxsize=16)
+def _constants(p: CarParams, dtype: torch.dtype, device: torch.device) -> dict[str, torch.Tensor]:
+    def scalar(value: float) -> torch.Tensor:
+        return torch.tensor(value, dtype=dtype, device=device)
+
+    return {"power_w": scalar(p.power_w), "one": scalar(1.0), "minus_one": scalar(-1.0)}
 
 
 @functools.lru_cache(maxsize=16)
@@ -200,24 +282,15 @@ def _surface_table(p: CarParams, dtype: torch.dtype, device: torch.device) -> to
 
 
 def _wheel_spin(
-    spin,
-    v,
-    r,
-    throttle,
-    drive_request_n,
-    drive_grip_n,
-    brake_request_n,
-    brake_grip_n,
-    p: CarParams,
-    duration_s: float,
+    spin, v, r, throttle, drive_request_n, inv_drive_grip, lock, consts, p: CarParams, duration_s
 ) -> torch.Tensor:
     """Wheel rotational speeds after ``duration_s``, relaxing towards their slip-adjusted targets."""
     # Ground speed under the right and left wheels (the outside of a left turn is the right
-    # side), FR FL RR RL, plus the slip: rear spin-up under throttle, lock-up under braking.
+    # side), FR FL RR RL, plus the slip: rear spin-up under throttle (more when the drive
+    # request exceeds the rear tyres' grip), lock-up under braking.
     half_track = (0.5 * p.track_width_m) * r
-    spin_up = torch.clamp(drive_request_n / drive_grip_n - 1.0, 0.0, 1.0).mul_(15.0)
-    spin_up = torch.addcmul(spin_up, v, throttle, value=0.05)
-    lock = torch.clamp(brake_request_n / brake_grip_n - 0.7, 0.0, 0.3).mul_(-1.0 / 0.3)
+    spin_up = torch.addcmul(consts["minus_one"], drive_request_n, inv_drive_grip)
+    spin_up = spin_up.clamp_(0.0, 1.0).mul_(15.0).addcmul_(v, throttle, value=0.05)
     locked_v = torch.addcmul(v, lock, v)
     right, left = locked_v + half_track, locked_v - half_track
     target = torch.stack([right, left, right + spin_up, left + spin_up], -1)

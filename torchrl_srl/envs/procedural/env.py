@@ -16,7 +16,7 @@ import torch
 from tensordict import NestedKey, TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import decode_action, validate_action
+from torchrl_srl.envs.actions import action_table, validate_action
 from torchrl_srl.envs.constants import (
     ANGLE_KEY,
     CAR_KEY,
@@ -142,6 +142,9 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         if not runoff_m >= 0:
             raise ValueError(f"runoff_m must be >= 0 m, got {runoff_m!r}")
         self.runoff_m = float(runoff_m)
+        # The dynamics' inputs for every (action, surface) pair: a step's are one lookup.
+        table = action_table(self.device).to(torch.float64)
+        self._control_inputs = dynamics.action_inputs(table, self.car_params)
         self.range_finders = RangeFinders(self.track)
         self.camera = Camera(self.track) if self.pixels else None
         n = batch[0]
@@ -247,11 +250,8 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = validate_action(tensordict.get("action"), self.batch_size)
-        steer, accel_brake = decode_action(action)
-        on_road = self._on_road
-        self._car = dynamics.step(
-            self._car, steer, accel_brake, on_road, self.car_params, self.dt_s
-        )
+        inputs = dynamics.select_inputs(self._control_inputs, action, self._on_road)
+        self._car = dynamics.integrate(self._car, inputs, self.car_params, self.dt_s)
         s_before = self._s
         car, index, s, track_pos, angle = self._locate()
         length = self.track.length_m
