@@ -151,12 +151,12 @@ class Camera:
         start = min(end, max(0, math.floor(highest_top - 0.5)))
         self._band = slice(start, end)
         rows = torch.arange(start + 1, end + 1, dtype=torch.float32, device=dev)
-        self._band_rows = rows.view(-1, 1)
-        self._obj_row_offset = torch.tensor(self.horizon_row - 0.5, device=dev)
+        self._band_rows = rows.view(1, -1, 1)
+        # Row of an object's top, split and bottom, + 1: horizon - 0.5 + 1 + height * focal / depth.
+        self._obj_row_offset = torch.tensor(self.horizon_row + 0.5, device=dev)
         # As 0-dim tensors: scalar-first arithmetic goes through a slower Python path.
-        self._focal_t = torch.tensor(self.focal_px, device=dev)
+        self._minus_focal_t = torch.tensor(-self.focal_px, device=dev)
         self._obj_high_t = torch.tensor(self._obj_high, device=dev)
-        self._obj_low_t = torch.tensor(self._obj_low, device=dev)
         self._work_cache: dict[torch.device, dict] = {}
         # Scratch tensors of a frame: shape, the car dim marked -1 (see _work).
         ground_pixels = (size - self.horizon_row) * size
@@ -353,38 +353,39 @@ class Camera:
 
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
-        ids = self._obj_first[index].unsqueeze(-1) + self._obj_offsets  # (B, K), padded table
-        xy = self._obj_xy.index_select(0, ids.view(-1)).view(*ids.shape, 2)
-        rx, ry = xy[..., 0] - x.unsqueeze(-1), xy[..., 1] - y.unsqueeze(-1)
-        cos_h, sin_h = cos_h.unsqueeze(-1), sin_h.unsqueeze(-1)
-        depth = (rx * cos_h + ry * sin_h).to(torch.float32)
-        lateral = (ry * cos_h - rx * sin_h).to(torch.float32)
-        visible = (depth > _OBJ_MIN_DEPTH_M) & (depth < self._view_distance_m)
-        inv_depth = torch.div(self._focal_t, depth.clamp(min=_OBJ_MIN_DEPTH_M))
-        centre_col = -lateral * inv_depth  # pixels from the image centre, + right
-        half = self._obj_half_width * inv_depth * visible  # invisible objects cover nothing
+        n = x.shape[0]
+        ids = self._obj_first.index_select(0, index).unsqueeze(-1) + self._obj_offsets  # (B, K)
+        xy = self._obj_xy.index_select(0, ids.view(-1)).view(n, -1, 2)
+        # In the car's frame, (B, K): depth ahead and lateral offset (+ left), by one rotation.
+        rotation = torch.stack([cos_h, sin_h.neg(), sin_h, cos_h], -1).view(n, 2, 2)
+        relative = torch.bmm(xy - torch.stack([x, y], -1).unsqueeze(1), rotation)
+        depth, lateral = relative.to(torch.float32).unbind(-1)
+        # Visible between _OBJ_MIN_DEPTH_M and the view distance (where clamping is a no-op).
+        clamped = depth.clamp(_OBJ_MIN_DEPTH_M, self._view_distance_m)
+        visible = clamped == depth
+        minus_inv = torch.div(self._minus_focal_t, clamped)  # -focal / depth
+        centre_col = lateral * minus_inv  # pixels from the image centre, + right
+        half = minus_inv.mul_(-self._obj_half_width).mul_(visible)  # invisible: cover nothing
         # Per column, the depth of the nearest object covering it (B, K, W) -> (B, W): depth
         # where covered, depth + 1e9 elsewhere.
         uncovered = (self._col_px - centre_col.unsqueeze(-1)).abs_().gt_(half.unsqueeze(-1))
-        near = uncovered.mul_(1e9).add_(depth.unsqueeze(-1)).amin(dim=1).view(-1)
+        near = torch.add(depth.unsqueeze(-1), uncovered, alpha=1e9).amin(dim=1).view(-1)
         # Only the covered columns are drawn (a fraction of the frame's): their band of rows is
         # gathered into a strip (rows, n), drawn over and written back.
         covered = (near < 1e8).nonzero().squeeze(-1)
-        inv = near.index_select(0, covered).reciprocal_().mul_(self.focal_px)  # visible: > 4 m
-        # First row (from 0) below each bound: a row r is below a bound b when r + 0.5 > b,
-        # that is r >= floor(b - 0.5) + 1; the masks are then clamp(r + 1 - first, 0, 1).
-        # Rows of the top, the split and the bottom: horizon + (-top, -split, height) * inv.
-        bounds = torch.addcmul(self._obj_row_offset, self._obj_heights, inv)
-        first_top, first_split, first_bottom = bounds.floor_().add_(1.0).unbind(0)  # (n,)
+        inv = torch.div(self.focal_px, near.index_select(0, covered))  # visible: > 4 m
+        # First row (from 0) below each bound, + 1: a row r is below a bound b when
+        # r + 0.5 > b, that is r + 1 >= floor(b + 0.5) + 1; each mask is then clamp(r + 1 -
+        # first, 0, 1). Bounds of the top, the split and the bottom, (3, 1, n): horizon +
+        # (-top, -split, height) * inv.
+        first = torch.addcmul(self._obj_row_offset, self._obj_heights, inv).floor_().unsqueeze(1)
+        below_top, below_split, below_bottom = torch.sub(self._band_rows, first).clamp_(0.0, 1.0)
         flat = band.view(band.shape[0], -1)
         strip = flat.index_select(1, covered)
-        # Upper part between top and split, lower part between split and bottom.
-        rows = self._band_rows
-        below_split = torch.sub(rows, first_split).clamp_(0.0, 1.0)
-        upper = torch.sub(rows, first_top).clamp_(0.0, 1.0).sub_(below_split)
-        strip.lerp_(self._obj_high_t, upper)
-        below_bottom = torch.sub(rows, first_bottom).clamp_(0.0, 1.0)
-        strip.lerp_(self._obj_low_t, below_split.sub_(below_bottom))
+        # The upper colour between top and split, the lower between split and bottom: one
+        # blend towards their colour (both exact integers in float32) under the object's mask.
+        colour = torch.add(self._obj_high_t, below_split, alpha=self._obj_low - self._obj_high)
+        strip.lerp_(colour, below_top.sub_(below_bottom))
         # Written back by a scatter along an expanded (stride-0) index: ~3x faster on CPU than
         # index_copy_ along dim 1.
         flat.scatter_(1, covered.expand_as(strip), strip)
