@@ -45,16 +45,17 @@ class RangeFinders:
         # that holds fewer also tests the next few pieces of that kind, which changes nothing
         # (a beam from the road leaves it through an edge within the window first). Per piece
         # and side, rows (k, pieces + window, 2), the first ``window`` pieces repeated at the
-        # end (no modulo needed): start a, chord e = b - a; arcs also their centre, -r^2, the
-        # arc's side of its chord and a 1 mm tolerance past their ends. Finite values only: NaN
-        # (and sqrt of a negative) take slow paths on CPU.
+        # end (no modulo needed): the points a and (arcs) the centre c first, so that one
+        # subtraction puts them relative to the car, then the chord e = b - a; arcs also -r^2,
+        # the arc's side of its chord and a 1 mm tolerance past their ends. Finite values only:
+        # NaN (and sqrt of a negative) take slow paths on CPU.
         edges = track.edges
         chord = edges["b"] - edges["a"]
         params = torch.cat(
             [
                 edges["a"].permute(2, 0, 1),
-                chord.permute(2, 0, 1),
                 edges["centre"].permute(2, 0, 1),
+                chord.permute(2, 0, 1),
                 -(edges["radius"] ** 2).unsqueeze(0),
                 edges["side"].unsqueeze(0),
                 (1e-3 * chord.norm(dim=-1)).unsqueeze(0),
@@ -63,12 +64,16 @@ class RangeFinders:
         is_arc = edges["is_arc"][:, 0]
         dev = track.device
         self._kinds = []
-        for members, rows, test in ((~is_arc, 4, self._lines), (is_arc, 9, self._arcs)):
+        line_rows = [0, 1, 4, 5]  # a, e
+        for members, rows, test in (
+            (~is_arc, line_rows, self._lines),
+            (is_arc, list(range(9)), self._arcs),
+        ):
             ids = members.nonzero().squeeze(-1)
             if ids.numel() == 0:
                 continue
             first, window = _kind_windows(members, track.edge_first, track.edge_window)
-            table = params[:rows].index_select(1, ids)
+            table = params[rows].index_select(1, ids)
             reps = -(-(ids.numel() + window) // ids.numel())  # whole copies, then cut
             table = torch.cat([table] * reps, 1)[:, : ids.numel() + window]
             self._kinds.append(
@@ -88,40 +93,40 @@ class RangeFinders:
         In float64 throughout, on (car, beam, piece) tensors of a few thousand elements, where
         the cost is the number of tensor operations and their size.
         """
-        ox, oy = x.view(-1, 1, 1), y.view(-1, 1, 1)
+        origin = torch.stack([x, y, x, y]).view(4, -1, 1, 1)  # twice: for a and for c
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
         nearest = []
         for table, first, offsets, test in self._kinds:  # straights, then arcs
-            pieces = first[index].unsqueeze(-1) + offsets  # (B, M), padded table
+            pieces = first.index_select(0, index).unsqueeze(-1) + offsets  # (B, M), padded
             # (k, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
             params = table.index_select(1, pieces.view(-1)).view(len(table), len(index), 1, -1)
-            nearest.append(test(params, ox, oy, ux, uy))
+            nearest.append(test(params, origin, ux, uy))
         best = nearest[0] if len(nearest) == 1 else torch.minimum(*nearest)
         reading = best.clamp_(max=self.range_m)
         return torch.where(on_road.unsqueeze(-1), reading, TRACK_OFF_VALUE)
 
     @staticmethod
-    def _lines(params, ox, oy, ux, uy) -> torch.Tensor:
+    def _lines(params, origin, ux, uy) -> torch.Tensor:
         """Nearest hit (B, n_beams) on straight pieces; _MISS where none.
 
         Relative to the car (at the origin): a beam o + t u meets the chord a + lam e at
         t = cross(a, e) / cross(u, e), lam = cross(a, u) / cross(u, e). The (car, beam, piece)
         tensors are formed in place where they can be: fewer of them to keep in cache.
         """
-        ax, ay, ex, ey = params.unbind(0)
-        ax, ay = ax - ox, ay - oy
-        cross_ae = ax * ey - ay * ex
-        inv = torch.mul(ux, ey).sub_(uy * ex).reciprocal_()  # parallel beams: inf, tests fail
+        ax, ay = params[:2].sub(origin[:2]).unbind(0)
+        ex, ey = params[2:].unbind(0)
+        cross_ae = torch.addcmul(ax * ey, ay, ex, value=-1.0)
+        inv = torch.addcmul(ux * ey, uy, ex, value=-1.0).reciprocal_()  # parallel: inf, no hit
         t_line = cross_ae * inv
         # A small tolerance at the ends, so that a beam through the joint of two pieces hits
         # one of them.
-        lam = torch.mul(ax, uy).sub_(ay * ux).mul_(inv)
+        lam = torch.addcmul(ax * uy, ay, ux, value=-1.0).mul_(inv)
         line_ok = (lam.sub_(0.5).abs_() <= 0.5 + 1e-6).logical_and_(t_line > _EPS)
         return torch.where(line_ok, t_line, _MISS).amin(-1)
 
     @staticmethod
-    def _arcs(params, ox, oy, ux, uy) -> torch.Tensor:
+    def _arcs(params, origin, ux, uy) -> torch.Tensor:
         """Nearest hit (B, n_beams) on arc pieces; _MISS where none.
 
         |t u - c| = radius, t = b +- sqrt(b^2 - |c|^2 + r^2) with b = u . c. A root is on the
@@ -129,12 +134,12 @@ class RangeFinders:
         + cross(e, a)) >= -tol, that is side * denom * t <= tol + side * cross(a, e). |c|^2 - r^2
         is formed in float64 because it cancels badly for large radii.
         """
-        ax, ay, ex, ey, cx, cy, minus_r2, side, tolerance = params.unbind(0)
-        ax, ay, cx, cy = ax - ox, ay - oy, cx - ox, cy - oy
-        cross_ae = ax * ey - ay * ex
-        denom = torch.mul(ux, ey).sub_(uy * ex)
-        b = torch.mul(ux, cx).add_(uy * cy)
-        disc = torch.mul(b, b).sub_(cx * cx + cy * cy + minus_r2)
+        ax, ay, cx, cy = params[:4].sub(origin).unbind(0)
+        ex, ey, minus_r2, side, tolerance = params[4:].unbind(0)
+        cross_ae = torch.addcmul(ax * ey, ay, ex, value=-1.0)
+        denom = torch.addcmul(ux * ey, uy, ex, value=-1.0)
+        b = torch.addcmul(ux * cx, uy, cy)
+        disc = torch.mul(b, b).sub_(torch.addcmul(minus_r2, cx, cx).addcmul_(cy, cy))
         root = disc.clamp(min=0.0)
         # A beam that misses the circle (disc < 0): both roots pushed far out of range (any disc
         # below -1e-15 m^2, under float64's resolution of b^2, gives a push above 1000 m).
