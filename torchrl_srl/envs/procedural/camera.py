@@ -157,6 +157,7 @@ class Camera:
         # As 0-dim tensors: scalar-first arithmetic goes through a slower Python path.
         self._minus_focal_t = torch.tensor(-self.focal_px, device=dev)
         self._obj_high_t = torch.tensor(self._obj_high, device=dev)
+        self._channel_shifts = torch.tensor([0, 8, 16], dtype=torch.int32, device=dev).view(3, 1, 1)
         self._work_cache: dict[torch.device, dict] = {}
         # Scratch tensors of a frame: shape, the car dim marked -1 (see _work).
         ground_pixels = (size - self.horizon_row) * size
@@ -281,10 +282,10 @@ class Camera:
         self._objects(colour[self._band], x, y, cos_h, sin_h, index, work)
         # The colours as int32, in place over their float32 (same size, element by element):
         # one buffer less to keep in cache.
-        packed = colour.view(torch.int32).copy_(colour).transpose(0, 1)
+        packed = colour.view(torch.int32).copy_(colour).transpose(0, 1).unsqueeze(1)
         image = work["image"]
-        for channel in range(3):  # into uint8 keeps the low byte
-            torch.bitwise_right_shift(packed, 8 * channel, out=image[:, channel])
+        # All three channels in one broadcast shift (by 0, 8, 16); into uint8 keeps the low byte.
+        torch.bitwise_right_shift(packed, self._channel_shifts, out=image)
         # A copy: written into a fresh tensor, the strided shifts run several times slower.
         return image.clone()
 
