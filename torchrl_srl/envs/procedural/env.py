@@ -160,6 +160,10 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         self._generator = torch.Generator(device=dev)
         self._generator.manual_seed(int(torch.randint(0, 2**62, ()).item()))
         zeros = torch.zeros(n, dtype=torch.float64, device=dev)
+        x, y, heading = self.track.pose_at(zeros, zeros)
+        self._start_line = _StartLine(
+            x, y, heading, torch.sin(heading), torch.cos(heading), self.track.index_at(zeros)
+        )
         self._car = CarState.at_rest(zeros, zeros, zeros, zeros, self.car_params)
         self._index = torch.zeros(n, dtype=torch.long, device=dev)
         self._s = zeros.clone()
@@ -300,15 +304,16 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         """New episodes for the cars in ``mask`` (B,) bool (all when None), from the env's seed."""
         self._place(*self._draw_starts(), mask)
 
-    def _draw_starts(self) -> tuple[torch.Tensor, ...]:
-        """Start (distance, track_pos, angle, speed) of a new episode for every car."""
+    def _draw_starts(self) -> tuple[torch.Tensor | None, ...]:
+        """Start (distance, track_pos, angle, speed) of a new episode for every car; the
+        distance is None for the start line (no random start)."""
         n, dev, g = self._n, self.device, self._generator
         draws = torch.rand(3, n, generator=g, device=dev, dtype=torch.float64)
-        s = draws[0] * self.track.length_m if self.random_start else torch.zeros_like(draws[0])
+        s = draws[0] * self.track.length_m if self.random_start else None
         noise = 1.0 if self.start_noise else 0.0
         track_pos = noise * 0.1 * (2 * draws[1] - 1)
         angle = noise * math.radians(3.0) * (2 * draws[2] - 1)
-        return s, track_pos, angle, torch.zeros_like(s)
+        return s, track_pos, angle, torch.zeros_like(track_pos)
 
     def _prepare_starts(self, mask: torch.Tensor) -> _PendingStarts:
         """What ``_start_episodes(mask)`` then ``_observe_cars`` would do, without doing it: the
@@ -368,12 +373,23 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
 
     def _fresh_cars(self, s, track_pos, angle, speed) -> tuple[CarState, torch.Tensor, ...]:
         """Every car placed at (s, track_pos, angle, speed), its nearest centre sample, and its
-        (s, track_pos, angle) as placed, (3, B) (the track coordinates of a car just placed)."""
-        s = torch.remainder(s, self.track.length_m)
-        x, y, track_heading = self.track.pose_at(s, track_pos * self.track.half_width_m)
+        (s, track_pos, angle) as placed, (3, B) (the track coordinates of a car just placed).
+        ``s`` None: on the start line."""
+        d = track_pos * self.track.half_width_m
+        if s is None:
+            # The start line's pose, kept: what pose_at(0, d) computes, to the bit, in a tenth
+            # of the tensor operations (most episodes start here, several a step at B=64).
+            line = self._start_line
+            s = torch.zeros_like(track_pos)
+            x, y = line.x - d * line.sin, line.y + d * line.cos
+            track_heading, index = line.heading, line.index
+        else:
+            s = torch.remainder(s, self.track.length_m)
+            x, y, track_heading = self.track.pose_at(s, d)
+            index = self.track.index_at(s)
         fresh = CarState.at_rest(x, y, track_heading + angle, speed, self.car_params)
         placed = torch.stack(torch.broadcast_tensors(s, track_pos, angle))
-        return fresh, self.track.index_at(s), placed
+        return fresh, index, placed
 
     def _commit_place(self, fresh: CarState, index: torch.Tensor, mask) -> None:
         self._pending = None
@@ -467,6 +483,18 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         out[STATE_KEY] = TensorDict._new_unsafe(state, batch_size=batch, device=device)
         out.update(extra)
         return TensorDict._new_unsafe(out, batch_size=batch, device=device)
+
+
+class _StartLine(NamedTuple):
+    """The start line's centre pose for every car, (B,) each: x, y, track heading, its sine
+    and cosine, nearest centre sample."""
+
+    x: torch.Tensor
+    y: torch.Tensor
+    heading: torch.Tensor
+    sin: torch.Tensor
+    cos: torch.Tensor
+    index: torch.Tensor
 
 
 class _PendingStarts(NamedTuple):
