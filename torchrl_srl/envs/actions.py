@@ -30,13 +30,16 @@ def action_table(device: torch.device | str | None = None) -> torch.Tensor:
 
 
 def validate_action(
-    action: torch.Tensor, batch_shape: torch.Size | tuple[int, ...]
+    action: torch.Tensor, batch_shape: torch.Size | tuple[int, ...], check_range: bool = True
 ) -> torch.Tensor:
     """Check an action index tensor at the env boundary and return it as int64 of ``batch_shape``.
 
     Accepts integer indices of shape ``batch_shape`` (TorchRL's ``Categorical``) or
     ``(*batch_shape, 1)``. Raises ``ValueError`` naming the bad value otherwise; one-hot actions are
     rejected with a hint, since silently taking an argmax could hide a policy bug.
+    ``check_range=False`` leaves out the range check (a few tensor operations and a device
+    sync), for a caller whose next use of the indices fails on one out of range and then calls
+    this again with the check, for its error.
     """
     batch_shape = torch.Size(batch_shape)
     if not isinstance(action, torch.Tensor):
@@ -54,6 +57,8 @@ def validate_action(
                 f"action must have shape {tuple(batch_shape)} (one index per car), "
                 f"got shape {tuple(action.shape)}"
             )
+    if not check_range:
+        return action.long()
     bad = (action < 0) | (action >= NUM_ACTIONS)
     if bad.any():
         raise ValueError(

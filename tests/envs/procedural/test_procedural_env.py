@@ -195,11 +195,19 @@ def test_partial_reset_touches_only_the_cars_being_reset():
     ],
 )
 def test_bad_actions_are_rejected_with_the_value(action, message):
-    env = ProceduralRacingEnv("track1", batch_size=2, pixels=False)
-    env.reset()
+    env, clean = (ProceduralRacingEnv("track1", batch_size=2, pixels=False) for _ in range(2))
+    for e in (env, clean):
+        e.set_seed(5)
+        e.reset()
     # Bypass the spec's own projection: the env's boundary check must catch it.
     with pytest.raises(ValueError, match=message):
         env._step(TensorDict(action=action, batch_size=[]))
+    # ... before anything changed: the next step is the one an env that never saw it takes.
+    good = TensorDict(action=torch.tensor([4, 1]), batch_size=[2])
+    after, expected = env._step(good.clone()), clean._step(good.clone())
+    assert set(after.keys(True, True)) == set(expected.keys(True, True))
+    for key in expected.keys(True, True):
+        assert torch.equal(after[key], expected[key]), key
 
 
 @pytest.mark.parametrize(

@@ -329,7 +329,13 @@ class Camera:
         px = torch.addcmul(x32, self._lateral, sin_h, value=-1.0).addcmul_(self._depth, cos_h)
         py = torch.addcmul(y32, self._lateral, cos_h).addcmul_(self._depth, sin_h)  # (Rc, B, C)
         _, s_pt, d_pt, _ = self.track.project(
-            px, py, index.view(1, -1, 1), self._depth_steps, iterations=1, with_index=False
+            px,
+            py,
+            index.view(1, -1, 1),
+            self._depth_steps,
+            iterations=1,
+            with_index=False,
+            with_heading=False,
         )
         # Texture coordinates at the control points: rows from a whole number of pattern
         # periods behind the car, so that the tiled texture needs no modulo.

@@ -253,8 +253,17 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         return tensordict
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = validate_action(tensordict.get("action"), self.batch_size)
-        inputs = dynamics.select_inputs(self._control_inputs, action, self._on_road)
+        action = tensordict.get("action")
+        # On CPU an index out of range fails the inputs' lookup (index_select checks its
+        # indices), before anything changed: the range check then runs only for its error. On
+        # CUDA the lookup would not fail cleanly, so the check runs first.
+        on_cpu = self.device.type == "cpu"
+        action = validate_action(action, self.batch_size, check_range=not on_cpu)
+        try:
+            inputs = dynamics.select_inputs(self._control_inputs, action, self._on_road)
+        except RuntimeError:
+            validate_action(action, self.batch_size)  # raises the ValueError naming the value
+            raise
         self._car = dynamics.integrate(self._car, inputs, self.car_params, self.dt_s)
         s_before = self._s
         car, index, s, track_pos, angle = self._locate()

@@ -408,7 +408,7 @@ class Track:
         )
         # Rows of wrap-around padding for :meth:`project`: enough for the camera's view distance.
         self._pad = math.ceil(200.0 / self.spacing_m)
-        self._padded_cache: dict[torch.dtype, torch.Tensor] = {}
+        self._padded_cache: dict = {}  # by dtype (and kind): see _padded
         self._build_edges()
         self._build_objects()
 
@@ -498,11 +498,12 @@ class Track:
         hint_offset: torch.Tensor | float = 0.0,
         iterations: int = 3,
         with_index: bool = True,
-    ) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor, torch.Tensor]:
+        with_heading: bool = True,
+    ) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor, torch.Tensor | None]:
         """Track coordinates of points near centre-line sample ``hint`` (+ ``hint_offset`` samples).
 
         Returns (nearest sample index in [0, N), or None unless ``with_index``; s; d; track
-        heading). ``s`` is *not* wrapped: it
+        heading, or None unless ``with_heading``). ``s`` is *not* wrapped: it
         continues past the lap length (or below 0) where the points lie beyond the start line as
         seen from ``hint``, so that s along an image row is continuous; wrap it with
         ``remainder(s, length_m)`` for the distance from the start line. Each iteration jumps to
@@ -513,13 +514,15 @@ class Track:
         points), without ``torch.where`` and on contiguous operands (both slow on CPU).
         """
         table = self._padded(x.dtype)  # (8, rows): x, y, tx, ty, -(x tx + y ty), k, s, heading
+        steps = self._padded(x.dtype, jumps=True)  # (3, rows): tx, ty, -(x tx + y ty) / spacing
         shape = x.shape
         idx = (hint.to(x.dtype) + (self._pad + hint_offset)).expand(shape)
         last = float(table.shape[1] - 1)
         for iteration in range(iterations):
-            # Offset along the track from the sample, (x, y) . t - (sample . t): two fused ops.
-            tx, ty, c = table[2:5].index_select(1, idx.long().reshape(-1)).view(3, *shape).unbind()
-            jump = torch.addcmul(c, x, tx).addcmul_(y, ty).mul_(1.0 / self.spacing_m).round_()
+            # Samples along the track from the sample, ((x, y) . t - (sample . t)) / spacing:
+            # two fused ops.
+            tx, ty, c = steps.index_select(1, idx.long().reshape(-1)).view(3, *shape).unbind()
+            jump = torch.addcmul(c, x, tx).addcmul_(y, ty).round_()
             if iteration < iterations - 1 and not jump.any():
                 break  # at the nearest sample already: the other iterations would not move
             idx = torch.add(idx, jump).clamp_(0.0, last)
@@ -541,19 +544,29 @@ class Track:
         square = torch.addcmul(lateral * lateral, along, along)
         d = torch.addcmul(2.0 * lateral, k, square, value=-1.0).div_(k_rho.add_(1.0))
         t2 = k_along.div_(one_minus_kl).square_()
-        series = (t2 * 0.2).sub_(1.0 / 3.0).mul_(t2).add_(1.0)
+        one, minus_third = self._series_constants(x.dtype)
+        series = torch.addcmul(one, torch.add(minus_third, t2, alpha=0.2), t2)
         ds = series.mul_(along).div_(one_minus_kl)
-        index = None
+        index = heading = None
         if with_index:
             index = torch.remainder(idx.long() - self._pad, self.centre.shape[0])
-        return index, s0 + ds, d, torch.addcmul(h0, k, ds)
+        if with_heading:
+            heading = torch.addcmul(h0, k, ds)
+        return index, s0 + ds, d, heading
 
-    def _padded(self, dtype: torch.dtype) -> torch.Tensor:
+    def _padded(self, dtype: torch.dtype, jumps: bool = False) -> torch.Tensor:
         """The centre table, column-major (8, N + 2 pad): x, y, tx, ty, -(x tx + y ty), k, s
         (continued past the ends, unwrapped), heading; ``_pad`` wrapped samples before and after.
+        ``jumps``: its rows 2-4 divided by the spacing (what a projection iteration reads).
 
         Indices then never need a modulo (slow for integers on CPU); one copy per dtype.
         """
+        if jumps:
+            table = self._padded_cache.get((dtype, "jumps"))
+            if table is None:
+                table = self._padded(torch.float64)[2:5] / self.spacing_m
+                table = self._padded_cache[dtype, "jumps"] = table.to(dtype).contiguous()
+            return table
         table = self._padded_cache.get(dtype)
         if table is None:
             n = self.centre.shape[0]
@@ -564,6 +577,15 @@ class Track:
             table = torch.stack(columns).contiguous().to(dtype)
             self._padded_cache[dtype] = table
         return table
+
+    def _series_constants(self, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
+        """1 and -1/3 as 0-dim tensors of ``dtype`` (one op each where a Python scalar needs
+        two)."""
+        constants = self._padded_cache.get((dtype, "series"))
+        if constants is None:
+            constants = torch.tensor([1.0, -1.0 / 3.0], dtype=dtype, device=self.device).unbind()
+            self._padded_cache[dtype, "series"] = constants
+        return constants
 
     def index_at(self, s: torch.Tensor) -> torch.Tensor:
         """The centre-line sample nearest distance ``s``."""
