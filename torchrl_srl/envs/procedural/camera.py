@@ -10,8 +10,8 @@ A pinhole camera ``height_m`` above the road, looking along the car's heading, h
   one lookup in a texture over (s, d): road, centre marking (none / dashed / solid), edge lines,
   striped kerbs, verge with mown stripes;
 - sky: a vertical colour gradient and a skyline silhouette (mountains, city, forest, hills or
-  dunes) with one landmark, fixed to world bearings, so it turns with the car: one lookup per
-  column in a table of whole sky columns;
+  dunes) with one landmark, fixed to world bearings, so it turns with the car: per column one
+  lookup of the skyline's first row and colour, per pixel one comparison and one blend;
 - roadside objects: the nearest objects ahead are projected and drawn as two-coloured upright
   boxes (trunk and crown, post and panel), nearest in front; only the columns they cover are
   touched.
@@ -238,12 +238,15 @@ class Camera:
         packed = palette @ np.array([1.0, 256.0, 65536.0])
         as_tensor = partial(torch.tensor, dtype=torch.float32, device=dev)
         self._texture = as_tensor(packed[self._texture_material])
-        # Whole sky columns, one per skyline bin: (sky rows, bins). A row is skyline where the
-        # skyline rises above the row's centre, sky gradient elsewhere.
+        # Per skyline bin, its first skyline row (a row is skyline where the skyline rises above
+        # the row's centre, from the horizon up) and its colour; per sky row, the gradient's
+        # colour. A frame's sky is then one comparison and one blend per pixel.
         row_up = sky_rows - (np.arange(sky_rows) + 0.5)
-        above = rows_up[None, :] > row_up[:, None]
-        sky_slot = np.where(above, material[None, :], (np.arange(sky_rows) + _SKY0)[:, None])
-        self._sky_columns = as_tensor(packed[sky_slot])
+        above = rows_up[None, :] > row_up[:, None]  # (sky rows, bins), True from a row down
+        first_row = sky_rows - above.sum(0)
+        self._sky_table = as_tensor(np.stack([first_row, packed[material]]))  # (2, bins)
+        self._sky_gradient = as_tensor(packed[np.arange(sky_rows) + _SKY0]).view(-1, 1)
+        self._sky_rows = torch.arange(sky_rows, dtype=torch.float32, device=dev).view(-1, 1)
         self._obj_low, self._obj_high = float(packed[_OBJ_LOW]), float(packed[_OBJ_HIGH])
 
     def _build_objects(self, theme: Theme, view_distance_m: float) -> None:
@@ -277,7 +280,7 @@ class Camera:
         cos_h, sin_h = torch.cos(heading), torch.sin(heading)
         # Packed colours, (rows, cars, columns): sky rows, then ground rows, each one block.
         colour = work["colour"]
-        self._sky(heading, out=colour[:h0].view(h0, -1))
+        self._sky(heading, work, out=colour[:h0].view(h0, -1))
         self._ground(x, y, cos_h, sin_h, index, work, out=colour[h0:].view(-1))
         self._objects(colour[self._band], x, y, cos_h, sin_h, index, work)
         # The colours as int32, in place over their float32 (same size, element by element):
@@ -317,11 +320,16 @@ class Camera:
                 work[key] = storage[key][: math.prod(shape)].view(shape)
         return work
 
-    def _sky(self, heading: torch.Tensor, out: torch.Tensor) -> None:
+    def _sky(self, heading: torch.Tensor, work: dict, out: torch.Tensor) -> None:
         bearing = heading.view(-1, 1) + self._col_bearing  # (B, W)
-        bins = torch.floor(torch.remainder(bearing, 2 * math.pi) * (_SKY_BINS / (2 * math.pi)))
-        bins = bins.int().clamp_(max=_SKY_BINS - 1)
-        torch.index_select(self._sky_columns, 1, bins.view(-1), out=out)
+        bins = torch.remainder(bearing, 2 * math.pi).mul_(_SKY_BINS / (2 * math.pi))
+        bins = bins.int().clamp_(max=_SKY_BINS - 1)  # truncation: the floor (bins >= 0)
+        first_row, colour = self._sky_table.index_select(1, bins.view(-1)).unbind(0)
+        # The skyline's rows as a 0/1 mask (a comparison into float32: ~10x faster on CPU than
+        # into bool), over the front of the ground's buffer (not in use yet).
+        mask = work["ground"].view(-1)[: out.numel()].view(out.shape)
+        torch.ge(self._sky_rows, first_row.view(1, -1), out=mask)
+        torch.lerp(self._sky_gradient, colour.view(1, -1), mask, out=out)
 
     def _ground(self, x, y, cos_h, sin_h, index, work, out: torch.Tensor) -> None:
         pose = torch.stack([x, y, cos_h, sin_h]).to(torch.float32).view(4, 1, -1, 1)
