@@ -2,11 +2,12 @@
 
 Prints car-steps/s of ``ProceduralRacingEnv`` for B = 1, 16, 64, 256 cars with and without pixels
 (random actions, ``step_and_maybe_reset`` so finished cars restart as in training), where one
-step's time goes at B=64 with pixels, then ``--ratio-rounds`` rounds of B=64 with pixels right
-before CarRacing-v3 (single process, random actions; it renders its 96x96 observation every
-step), so that both sides of a round meet the same phase of the VM. The last line is the issue's
-target figure, the median of the rounds' ratios: ``procedural_b64_pixels/carracing=R`` (goal:
-R >= 150).
+step's time goes at B=64 with pixels, then the ratio of B=64 with pixels to CarRacing-v3 (single
+process, random actions; it renders its 96x96 observation every step) from ``--ratio-pairs``
+pairs of short runs of the two, one right after the other (the order alternating), so that both
+sides of a pair meet the same phase of the VM, whose speed drifts by up to ~1.5x within seconds.
+The last line is the issue's target figure, the median of the pairs' ratios:
+``procedural_b64_pixels/carracing=R`` (goal: R >= 150).
 
 Run: ``PYTHONPATH=. python bench/procedural_throughput.py`` (``--help`` for options). Rates are
 per second of this process's CPU time by default (``--clock wall`` for wall time), so that the
@@ -62,7 +63,8 @@ def best_rate(run, count: int, timing: Timing) -> float:
     return best
 
 
-def procedural_rate(batch: int, pixels: bool, timing: Timing) -> float:
+def procedural_stepper(batch: int, pixels: bool):
+    """One ``step_and_maybe_reset`` of B cars with random actions per call."""
     env = ProceduralRacingEnv("track1", batch_size=batch, pixels=pixels)
     env.set_seed(0)
     generator = torch.Generator().manual_seed(0)
@@ -75,7 +77,11 @@ def procedural_rate(batch: int, pixels: bool, timing: Timing) -> float:
         _, state["td"] = env.step_and_maybe_reset(td)
         state["i"] += 1
 
-    return best_rate(run, batch, timing)
+    return run
+
+
+def procedural_rate(batch: int, pixels: bool, timing: Timing) -> float:
+    return best_rate(procedural_stepper(batch, pixels), batch, timing)
 
 
 def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
@@ -92,11 +98,16 @@ def breakdown(batch: int, timing: Timing) -> list[tuple[str, float]]:
     for _ in range(20):  # get the cars moving
         td = env.step(td)["next"].set("action", torch.full((batch,), 4))
     car, track = env._car, env.track
-    steer, accel = torch.zeros(batch), torch.full((batch,), 0.6)
+    action = torch.full((batch,), 4)
     on_road = torch.ones(batch, dtype=torch.bool)
     index = track.project(car.x, car.y, env._index)[0]
     parts = {
-        "dynamics": lambda: dynamics.step(car, steer, accel, on_road, env.car_params, env.dt_s),
+        "dynamics": lambda: dynamics.integrate(
+            car,
+            dynamics.select_inputs(env._control_inputs, action, on_road),
+            env.car_params,
+            env.dt_s,
+        ),
         "projection onto the track": lambda: track.project(car.x, car.y, env._index),
         "range finders": lambda: env.range_finders(car.x, car.y, car.heading, index, on_road),
         "camera": lambda: env.camera.render(car.x, car.y, car.heading, index),
@@ -158,7 +169,9 @@ def ensure_box2d(install: bool) -> str | None:
     return None
 
 
-def carracing_rate(timing: Timing) -> float:
+def carracing_stepper():
+    """One CarRacing-v3 step with a random action per call (resetting at the episode's end),
+    and a function that closes the env."""
     import gymnasium
 
     env = gymnasium.make("CarRacing-v3")
@@ -170,9 +183,42 @@ def carracing_rate(timing: Timing) -> float:
         if terminated or truncated:
             env.reset()
 
-    rate = best_rate(run, 1, timing)
-    env.close()
-    return rate
+    return run, env.close
+
+
+def rate_for(run, count: int, seconds: float, clock) -> float:
+    """``count`` per second of ``run()`` called for ~``seconds`` of ``clock``."""
+    n, start = 0, clock()
+    while clock() - start < seconds:
+        run()
+        n += 1
+    return n * count / (clock() - start)
+
+
+def paired_ratio(pairs: int, seconds: float, clock_name: str) -> tuple[list[float], ...]:
+    """Rates of B=64 with pixels and of CarRacing-v3 in ``pairs`` pairs of ~``seconds`` runs
+    each, one right after the other (which goes first alternates), and each pair's ratio."""
+    clock = CLOCKS[clock_name]
+    ours_run = procedural_stepper(64, True)
+    theirs_run, close = carracing_stepper()
+    for run in (ours_run, theirs_run):  # warm up
+        rate_for(run, 1, seconds / 2, clock)
+    ours, theirs = [], []
+    for pair in range(pairs):
+        if pair % 2 == 0:
+            ours.append(rate_for(ours_run, 64, seconds, clock))
+            theirs.append(rate_for(theirs_run, 1, seconds, clock))
+        else:
+            theirs.append(rate_for(theirs_run, 1, seconds, clock))
+            ours.append(rate_for(ours_run, 64, seconds, clock))
+    close()
+    return ours, theirs, [a / b for a, b in zip(ours, theirs, strict=True)]
+
+
+def spread(values: list[float], fmt: str) -> str:
+    """Median and the range of ``values``, formatted."""
+    low, high = min(values), max(values)
+    return f"{statistics.median(values):{fmt}} ({low:{fmt}}-{high:{fmt}})"
 
 
 def main() -> None:
@@ -190,10 +236,18 @@ def main() -> None:
         "--batch-sizes", type=int, nargs="+", default=[1, 16, 64, 256], help="cars per env"
     )
     parser.add_argument(
-        "--ratio-rounds",
+        "--ratio-pairs",
         type=int,
-        default=3,
-        help="rounds of B=64-with-pixels then CarRacing-v3, one after the other, for the ratio",
+        default=30,
+        help="pairs of B=64-with-pixels and CarRacing-v3 runs, one after the other, for the ratio",
+    )
+    parser.add_argument(
+        "--pair-seconds", type=float, default=0.5, help="time of each side of a pair"
+    )
+    parser.add_argument(
+        "--ratio-only",
+        action="store_true",
+        help="only the ratio to CarRacing-v3 (no table of batch sizes, no breakdown)",
     )
     parser.add_argument(
         "--no-install",
@@ -204,8 +258,10 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads < 1:
         parser.error(f"--threads must be >= 1, got {args.threads}")
-    if args.ratio_rounds < 1:
-        parser.error(f"--ratio-rounds must be >= 1, got {args.ratio_rounds}")
+    if args.ratio_pairs < 1:
+        parser.error(f"--ratio-pairs must be >= 1, got {args.ratio_pairs}")
+    if not args.pair_seconds > 0:
+        parser.error(f"--pair-seconds must be > 0, got {args.pair_seconds}")
     torch.set_num_threads(args.threads)
     timing = Timing(args.seconds, args.repeats, args.clock)
     print(
@@ -213,35 +269,36 @@ def main() -> None:
         f"{args.seconds} s of {args.clock} time per figure"
     )
 
-    rates: dict[tuple[int, bool], float] = {}
-    print("\nProceduralRacingEnv('track1'), car-steps/s:")
-    print(f"{'B':>5} {'no pixels':>12} {'pixels':>12}")
-    for batch in args.batch_sizes:
-        for pixels in (False, True):
-            rates[batch, pixels] = procedural_rate(batch, pixels, timing)
-        print(f"{batch:>5} {rates[batch, False]:>12,.0f} {rates[batch, True]:>12,.0f}")
+    if not args.ratio_only:
+        rates: dict[tuple[int, bool], float] = {}
+        print("\nProceduralRacingEnv('track1'), car-steps/s:")
+        print(f"{'B':>5} {'no pixels':>12} {'pixels':>12}")
+        for batch in args.batch_sizes:
+            for pixels in (False, True):
+                rates[batch, pixels] = procedural_rate(batch, pixels, timing)
+            print(f"{batch:>5} {rates[batch, False]:>12,.0f} {rates[batch, True]:>12,.0f}")
 
-    print("\nWhere one env step goes (B=64, pixels), ms:")
-    for name, ms in breakdown(64, Timing(args.seconds / 3, args.repeats, args.clock)):
-        print(f"  {name:<42} {ms:7.3f}" if ms == ms else f"  {name}")
+        print("\nWhere one env step goes (B=64, pixels), ms:")
+        for name, ms in breakdown(64, Timing(args.seconds / 3, args.repeats, args.clock)):
+            print(f"  {name:<42} {ms:7.3f}" if ms == ms else f"  {name}")
 
     reason = ensure_box2d(args.install)
     if reason is not None:
         print(f"\nCarRacing-v3 baseline unavailable: {reason}")
         print("procedural_b64_pixels/carracing=unavailable")
         return
-    # The ratio from rounds of the two, one right after the other, so that both sides of each
-    # round meet the same phase of the shared VM (whose speed drifts ~1.5x over minutes); both
-    # are one thread, timed on the same clock.
-    print("\nB=64 with pixels against CarRacing-v3 (gymnasium, 1 process, random actions):")
-    ratios = []
-    for round_ in range(1, args.ratio_rounds + 1):
-        ours, carracing = procedural_rate(64, True, timing), carracing_rate(timing)
-        ratios.append(ours / carracing)
-        print(
-            f"  round {round_}: {ours:,.0f} car-steps/s, CarRacing-v3 {carracing:,.0f} steps/s, "
-            f"ratio {ratios[-1]:.1f}"
-        )
+    # The ratio from pairs of short runs of the two, one right after the other, so that both
+    # sides of each pair meet the same phase of the shared VM (whose speed drifts ~1.5x within
+    # seconds); both are one thread, timed on the same clock.
+    print(
+        f"\nB=64 with pixels against CarRacing-v3 (gymnasium, 1 process, random actions), "
+        f"{args.ratio_pairs} pairs of {args.pair_seconds} s each, median (range):"
+    )
+    ours, theirs, ratios = paired_ratio(args.ratio_pairs, args.pair_seconds, args.clock)
+    print(f"  procedural B=64 with pixels: {spread(ours, ',.0f')} car-steps/s")
+    print(f"  CarRacing-v3:                {spread(theirs, ',.0f')} steps/s")
+    quartiles = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else ratios * 3
+    print(f"  ratio: {spread(ratios, '.1f')}, quartiles {quartiles[0]:.1f} / {quartiles[2]:.1f}")
     print(f"procedural_b64_pixels/carracing={statistics.median(ratios):.1f}")
 
 

@@ -122,8 +122,10 @@ class RangeFinders:
         # A small tolerance at the ends, so that a beam through the joint of two pieces hits
         # one of them.
         lam = torch.addcmul(ax * uy, ay, ux, value=-1.0).mul_(inv)
-        line_ok = (lam.sub_(0.5).abs_() <= 0.5 + 1e-6).logical_and_(t_line > _EPS)
-        return torch.where(line_ok, t_line, _MISS).amin(-1)
+        on_piece = lam.sub_(0.5).abs_().le_(0.5 + 1e-6)  # 0/1 in float64 (NaN: 0)
+        # A parallel beam's inf or NaN t, not on the piece anyway, made finite for the blend.
+        t_line = t_line.nan_to_num_(_MISS, _MISS, _MISS)
+        return _hits(t_line, on_piece).amin(-1)
 
     @staticmethod
     def _arcs(params, origin, ux, uy) -> torch.Tensor:
@@ -149,10 +151,29 @@ class RangeFinders:
         limit = torch.addcmul(tolerance, side, cross_ae)
         best = None
         for t in (b - root, b.add_(root)):
-            ok = (side_denom * t <= limit).logical_and_(t > _EPS)
-            hit = torch.where(ok, t, _MISS)
+            hit = _hits(t, torch.mul(side_denom, t).le_(limit))  # on the arc: 0/1 in float64
             best = hit if best is None else torch.minimum(best, hit)
         return best.amin(-1)
+
+
+def _hits(t: torch.Tensor, on_edge: torch.Tensor) -> torch.Tensor:
+    """``t`` where a root is on its edge piece (``on_edge`` 1.0, 0.0 elsewhere) and ahead of the
+    car, _MISS elsewhere: as 0/1 masks in float and one blend, several times faster on CPU than
+    comparisons into bool and ``torch.where`` (``t`` finite)."""
+    ahead = torch.gt(t, _EPS, out=torch.empty_like(t))
+    return torch.lerp(_miss_tensor(t), t, on_edge.mul_(ahead))
+
+
+def _miss_tensor(like: torch.Tensor) -> torch.Tensor:
+    """_MISS as a 0-dim tensor of ``like``'s dtype and device, kept."""
+    key = (like.dtype, like.device)
+    miss = _MISS_TENSORS.get(key)
+    if miss is None:
+        miss = _MISS_TENSORS[key] = torch.tensor(_MISS, dtype=like.dtype, device=like.device)
+    return miss
+
+
+_MISS_TENSORS: dict = {}
 
 
 def _kind_windows(
