@@ -431,8 +431,13 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         barrier_m = track.half_width_m + self.runoff_m
         crashed = d.abs() > barrier_m
         if crashed.any():  # into the barrier: stopped on its line, heading kept
-            d = d.clamp(-barrier_m, barrier_m)
-            x, y, _ = track.pose_at(s, d)
+            # Back along the track's normal (-sin, cos) at the car's own track coordinates,
+            # by the depth it went past the barrier: the point (s, +-barrier).
+            clamped = d.clamp(-barrier_m, barrier_m)
+            back = d - clamped
+            x = torch.addcmul(car.x, back, torch.sin(track_heading))
+            y = torch.addcmul(car.y, back, torch.cos(track_heading), value=-1.0)
+            d = clamped
             stopped = CarState.at_rest(x, y, car.heading, torch.zeros_like(x), self.car_params)
             car = self._car = car.where(crashed, stopped)
         track_pos = d / track.half_width_m
