@@ -251,8 +251,11 @@ def test_maybe_reset_gives_what_torchrl_generic_reset_merge_gives(pixels):
             td.set("action", actions)
             td = env.step(td)
             td_ = env._step_mdp(td)
+            transition = td.clone()
             fast, generic = env.maybe_reset, super(ProceduralRacingEnv, env).maybe_reset
             results.append((fast if env is envs[0] else generic)(td_))
+            # The merge writes into the new root only: the transition (its "next") is kept.
+            assert (td == transition).all(), step
         fast, generic = results
         assert set(fast.keys(True, True)) == set(generic.keys(True, True))
         for key in generic.keys(True, True):

@@ -228,11 +228,13 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         episodes are the same as those of a reset without the step's help.
         """
         done = tensordict.get("done", None)
-        if done is None or not set(self._observation_keys) <= set(tensordict.keys(True, True)):
+        if done is None:
             return super().maybe_reset(tensordict)
         mask = done.reshape(self._n)
-        if not mask.any():
+        if not mask.any():  # EnvBase's: nothing to reset, the input as it is
             return tensordict
+        if not set(self._observation_keys) <= set(tensordict.keys(True, True)):
+            return super().maybe_reset(tensordict)
         pending = self._pending
         if pending is not None and torch.equal(pending.mask, mask):
             self._commit_starts(pending)
@@ -242,13 +244,20 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             ids = mask.nonzero().squeeze(-1)
             new = self._observe_cars(ids)
         obs = {}
-        for key in tensordict.keys(True, True):
-            value = tensordict.get(key)
+
+        def merged(key: NestedKey, value: torch.Tensor) -> torch.Tensor:
             if key in new:
                 value = obs[key] = value.index_copy(0, ids, new[key])
-            else:  # done flags and anything else, zeroed as EnvBase's merge pads them
-                value = value.index_fill(0, ids, 0)
-            tensordict.set(key, value)
+                return value
+            return value.index_fill(0, ids, 0)  # done flags and the rest, zeroed as EnvBase does
+
+        entries = _plain_entries(tensordict)
+        if entries is None:
+            for key in tensordict.keys(True, True):
+                tensordict.set(key, merged(key, tensordict.get(key)))
+        else:  # straight into the entries' dicts: TensorDict's get/set cost more than the copies
+            for full_key, holder, key in entries:
+                holder[key] = merged(full_key, holder[key])
         self._last_obs = obs
         return tensordict
 
@@ -529,6 +538,28 @@ class _PendingStarts(NamedTuple):
     angle: torch.Tensor
     on_road: torch.Tensor
     obs: dict[NestedKey, torch.Tensor]
+
+
+def _plain_entries(tensordict: TensorDictBase) -> list | None:
+    """(nested key, the dict that holds it, its key there) of every tensor of a plain
+    TensorDict whose nested entries are plain TensorDicts of tensors one level down (a step_mdp
+    output's nested tensordicts are its own), or None for any other structure."""
+    if type(tensordict) is not TensorDict:
+        return None
+    entries = []
+    root = tensordict._tensordict
+    for key, value in root.items():
+        if type(value) is torch.Tensor:
+            entries.append((key, root, key))
+        elif type(value) is TensorDict:
+            holder = value._tensordict
+            for sub_key, sub_value in holder.items():
+                if type(sub_value) is not torch.Tensor:
+                    return None
+                entries.append(((key, sub_key), holder, sub_key))
+        else:
+            return None
+    return entries
 
 
 def _batch_size(batch_size: int | Sequence[int]) -> torch.Size:
