@@ -21,12 +21,14 @@ relative to the nearest stretch only). Output: uint8 (B, 3, size, size).
 
 How it is made fast (CPU now, the same code on CUDA): everything that depends only on the camera
 and the track (row depths, control-column offsets, the ground texture tiled along the track, the
-sky columns) is computed once; a frame is a few passes over its pixels, in float32 on colours
-packed as exact integers r + 256 g + 65536 b, laid out (rows, cars, columns) so that the sky and
-the ground are each written by one gather straight into their block of rows. On CPU,
-``torch.where``, comparisons and mixed-dtype arithmetic cost 5-50x a same-dtype multiply-add per
-element, so the code uses none of them per pixel. Each car's frame depends only on its own pose:
-rendering a subset of the cars gives exactly their frames from a full batch.
+skyline's first row and colour per bin) is computed once; a frame is a few passes over its
+pixels, in float32 on colours packed as exact integers r + 256 g + 65536 b, laid out (rows,
+cars, columns) so that the sky and the ground are each written straight into their block of
+rows (the ground by one gather). On CPU, ``torch.where``, comparisons into bool and
+mixed-dtype arithmetic cost 5-50x a same-dtype multiply-add per element, so the code uses none
+of them per pixel: masks are comparisons into float32 (0/1) and blends. Each car's frame
+depends only on its own pose: rendering a subset of the cars gives exactly their frames from a
+full batch.
 """
 
 from __future__ import annotations
