@@ -257,7 +257,13 @@ def _constants(p: CarParams, dtype: torch.dtype, device: torch.device) -> dict[s
     def scalar(value: float) -> torch.Tensor:
         return torch.tensor(value, dtype=dtype, device=device)
 
-    return {"power_w": scalar(p.power_w), "one": scalar(1.0), "minus_one": scalar(-1.0)}
+    return {
+        "power_w": scalar(p.power_w),
+        "one": scalar(1.0),
+        "minus_one": scalar(-1.0),
+        "sides": torch.tensor([1.0, -1.0, 1.0, -1.0], dtype=dtype, device=device),  # FR FL RR RL
+        "rear": torch.tensor([0.0, 0.0, 1.0, 1.0], dtype=dtype, device=device),
+    }
 
 
 @functools.lru_cache(maxsize=16)
@@ -292,7 +298,8 @@ def _wheel_spin(
     spin_up = torch.addcmul(consts["minus_one"], drive_request_n, inv_drive_grip)
     spin_up = spin_up.clamp_(0.0, 1.0).mul_(15.0).addcmul_(v, throttle, value=0.05)
     locked_v = torch.addcmul(v, lock, v)
-    right, left = locked_v + half_track, locked_v - half_track
-    target = torch.stack([right, left, right + spin_up, left + spin_up], -1)
+    # (B, 4): v +- half the track (right: +, left: -), then + the spin-up on the rear wheels.
+    target = torch.addcmul(locked_v.unsqueeze(-1), half_track.unsqueeze(-1), consts["sides"])
+    target = target.addcmul_(spin_up.unsqueeze(-1), consts["rear"])
     target = target.clamp_(min=0.0).mul_(1.0 / p.wheel_radius_m)
     return torch.lerp(target, spin, math.exp(-duration_s / p.wheel_time_constant_s))

@@ -526,7 +526,8 @@ class Track:
             if iteration < iterations - 1 and not jump.any():
                 break  # at the nearest sample already: the other iterations would not move
             idx = torch.add(idx, jump).clamp_(0.0, last)
-        cols = table.index_select(1, idx.long().reshape(-1)).view(8, *shape)
+        rows = idx.long().reshape(-1)
+        cols = table.index_select(1, rows).view(8, *shape)
         px, py, tx, ty, _, k, s0, h0 = cols.unbind(0)
         ex, ey = x - px, y - py
         along = torch.addcmul(ex * tx, ey, ty)
@@ -549,7 +550,7 @@ class Track:
         ds = series.mul_(along).div_(one_minus_kl)
         index = heading = None
         if with_index:
-            index = torch.remainder(idx.long() - self._pad, self.centre.shape[0])
+            index = self._sample_of_row().index_select(0, rows).view(shape)
         if with_heading:
             heading = torch.addcmul(h0, k, ds)
         return index, s0 + ds, d, heading
@@ -577,6 +578,16 @@ class Track:
             table = torch.stack(columns).contiguous().to(dtype)
             self._padded_cache[dtype] = table
         return table
+
+    def _sample_of_row(self) -> torch.Tensor:
+        """The centre-line sample (int64) of each row of the padded table (see _padded)."""
+        samples = self._padded_cache.get("samples")
+        if samples is None:
+            rows = torch.arange(self.centre.shape[0] + 2 * self._pad, device=self.device)
+            samples = self._padded_cache["samples"] = torch.remainder(
+                rows - self._pad, self.centre.shape[0]
+            )
+        return samples
 
     def _series_constants(self, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
         """1 and -1/3 as 0-dim tensors of ``dtype`` (one op each where a Python scalar needs
