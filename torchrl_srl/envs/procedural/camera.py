@@ -258,10 +258,11 @@ class Camera:
         samples = track.centre[:, 5].cpu().numpy()
         n_obj = len(s)
         first = np.searchsorted(s, samples - 2.0, side="left") % n_obj
-        self._obj_first = torch.tensor(first, dtype=torch.long, device=track.device)
+        first = torch.tensor(first, dtype=torch.long, device=track.device)
         per_metre = n_obj / track.length_m
         self._obj_count = min(n_obj, math.ceil(view_distance_m * per_metre) + 2)
-        self._obj_offsets = torch.arange(self._obj_count, device=track.device)
+        # Per centre sample, the ids of the objects that may be ahead of a car there, (N, K).
+        self._obj_ids = first.unsqueeze(-1) + torch.arange(self._obj_count, device=track.device)
         # Wrapped copies of the first objects after the last: ids never need a modulo.
         self._obj_xy = torch.cat([track.objects_xy, track.objects_xy[: self._obj_count]])
         self._obj_half_width = style.width_m / 2
@@ -371,7 +372,7 @@ class Camera:
     def _objects(self, band, x, y, cos_h, sin_h, index, work) -> None:
         """Draws the nearest roadside objects over ``band`` (rows, B, W), the rows they reach."""
         n = x.shape[0]
-        ids = self._obj_first.index_select(0, index).unsqueeze(-1) + self._obj_offsets  # (B, K)
+        ids = self._obj_ids.index_select(0, index)  # (B, K), padded table
         xy = self._obj_xy.index_select(0, ids.view(-1)).view(n, -1, 2)
         # In the car's frame, (B, K): depth ahead and lateral offset (+ left), by one rotation.
         rotation = torch.stack([cos_h, sin_h.neg(), sin_h, cos_h], -1).view(n, 2, 2)

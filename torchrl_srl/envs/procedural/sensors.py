@@ -76,9 +76,9 @@ class RangeFinders:
             table = params[rows].index_select(1, ids)
             reps = -(-(ids.numel() + window) // ids.numel())  # whole copies, then cut
             table = torch.cat([table] * reps, 1)[:, : ids.numel() + window]
-            self._kinds.append(
-                (table.contiguous(), first.to(dev), torch.arange(window, device=dev), test)
-            )
+            # Per centre sample, the ids of its window's pieces in the padded table, (N, M).
+            pieces = first.to(dev).unsqueeze(-1) + torch.arange(window, device=dev)
+            self._kinds.append((table.contiguous(), pieces, test))
 
     def __call__(
         self,
@@ -97,8 +97,8 @@ class RangeFinders:
         beam = heading.unsqueeze(-1) + self.angles  # (B, n_beams)
         ux, uy = torch.cos(beam).unsqueeze(-1), torch.sin(beam).unsqueeze(-1)  # (B, n, 1)
         nearest = []
-        for table, first, offsets, test in self._kinds:  # straights, then arcs
-            pieces = first.index_select(0, index).unsqueeze(-1) + offsets  # (B, M), padded
+        for table, pieces_of_sample, test in self._kinds:  # straights, then arcs
+            pieces = pieces_of_sample.index_select(0, index)  # (B, M), padded table
             # (k, B, 1, 2M): the beam axis broadcasts in dim 2; one gather for every parameter.
             params = table.index_select(1, pieces.view(-1)).view(len(table), len(index), 1, -1)
             nearest.append(test(params, origin, ux, uy))
