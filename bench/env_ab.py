@@ -15,16 +15,15 @@ Run: ``PYTHONPATH=. python bench/env_ab.py --base HEAD~1`` (``--help`` for optio
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import io
-import statistics
 import subprocess
 import sys
 import tarfile
 import tempfile
-import time
 from pathlib import Path
+
+from ab_runs import ab_parser, interleaved_ms_per_step, parse_ab_args, report
 
 PACKAGE = "torchrl_srl"
 
@@ -54,63 +53,20 @@ def import_base(rev: str, folder: Path):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--base", required=True, help="git revision of the other env")
-    parser.add_argument("--track", default="track1")
-    parser.add_argument("--batch", type=int, default=64, help="cars per env")
-    parser.add_argument("--rounds", type=int, default=24)
-    parser.add_argument("--block", type=int, default=100, help="steps per block")
-    parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
+    parser = ab_parser(__doc__, "env", rounds=24, block=100)
     parser.add_argument("--no-pixels", dest="pixels", action="store_false")
-    args = parser.parse_args()
-    for name in ("batch", "rounds", "block", "threads"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
-
+    args = parse_ab_args(parser)
     with tempfile.TemporaryDirectory() as folder:
         base_class = import_base(args.base, Path(folder))
-        import torch
-
         from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
-        torch.set_num_threads(args.threads)
         envs = {
-            args.base: base_class(args.track, batch_size=args.batch, pixels=args.pixels),
-            "this checkout": ProceduralRacingEnv(
-                args.track, batch_size=args.batch, pixels=args.pixels
-            ),
+            side: cls(args.track, batch_size=args.batch, pixels=args.pixels)
+            for side, cls in (("base", base_class), ("this", ProceduralRacingEnv))
         }
-        generator = torch.Generator().manual_seed(0)
-        actions = torch.randint(0, 6, (256, args.batch), generator=generator)
-        tds = {}
-        for name, env in envs.items():
-            env.set_seed(0)
-            tds[name] = env.reset()
-
-        def run(name: str, first: int) -> None:
-            env, td = envs[name], tds[name]
-            for i in range(first, first + args.block):
-                td.set("action", actions[i % len(actions)])
-                _, td = env.step_and_maybe_reset(td)
-            tds[name] = td
-
-        for name in envs:  # warm up
-            run(name, 0)
-        times: dict[str, list[float]] = {name: [] for name in envs}
-        for round_ in range(args.rounds):
-            order = list(envs) if round_ % 2 == 0 else list(envs)[::-1]
-            for name in order:
-                start = time.process_time()
-                run(name, round_ * args.block)
-                times[name].append((time.process_time() - start) * 1e3 / args.block)
-    print(
-        f"{args.track}, B={args.batch} {'with' if args.pixels else 'without'} pixels, "
-        f"{args.rounds} rounds of {args.block} steps, {args.threads} thread(s), CPU time"
-    )
-    for name, values in times.items():
-        print(f"  {name}: median {statistics.median(values):.3f} ms per step")
-    base, new = times[args.base], times["this checkout"]
-    print(f"env_ab_speedup={statistics.median(b / n for b, n in zip(base, new, strict=True)):.3f}")
+        times = interleaved_ms_per_step(envs, args)
+    labels = {"base": f"env of {args.base}", "this": "this checkout's env"}
+    report(args, times, labels, "env_ab_speedup", pixels=args.pixels)
 
 
 if __name__ == "__main__":
