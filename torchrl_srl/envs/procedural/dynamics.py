@@ -197,17 +197,11 @@ def integrate(
     substeps = max(1, math.ceil(duration_s / p.max_substep_s - 1e-9))
     dt_s = duration_s / substeps
     x, y, heading, v, r = state.x, state.y, state.heading, state.speed_mps, state.yaw_rate
-    (
-        throttle,
-        kinematic_gain,
-        fixed_accel,
-        drive_grip_n,
-        inv_drive_grip,
-        off_road_coef,
-        grip_sq,
-        min_lateral_sq,
-        lock,
-    ) = inputs.unbind(0)
+    i = dict(zip(CONTROL_INPUTS, inputs.unbind(0), strict=True))  # by name, not by position
+    throttle, kinematic_gain, fixed_accel = i["throttle"], i["kinematic_gain"], i["fixed_accel"]
+    drive_grip_n, inv_drive_grip = i["drive_grip_n"], i["inv_drive_grip"]
+    off_road_coef, grip_sq, min_lateral_sq = i["off_road_coef"], i["grip_sq"], i["min_lateral_sq"]
+    lock = i["lock"]
     consts = _constants(p, x.dtype, x.device)  # 0-dim tensors: one op where a scalar needs two
     yaw_gain = dt_s / p.yaw_time_constant_s
     inv_mass = 1.0 / p.mass_kg

@@ -409,6 +409,9 @@ class Track:
         # Rows of wrap-around padding for :meth:`project`: enough for the camera's view distance.
         self._pad = math.ceil(200.0 / self.spacing_m)
         self._padded_cache: dict = {}  # by dtype (and kind): see _padded
+        # The centre-line sample (int64) of each row of the padded table.
+        rows = torch.arange(len(self.centre) + 2 * self._pad, device=dev)
+        self._sample_of_row = torch.remainder(rows - self._pad, len(self.centre))
         self._build_edges()
         self._build_objects()
 
@@ -550,7 +553,7 @@ class Track:
         ds = series.mul_(along).div_(one_minus_kl)
         index = heading = None
         if with_index:
-            index = self._sample_of_row().index_select(0, rows).view(shape)
+            index = self._sample_of_row.index_select(0, rows).view(shape)
         if with_heading:
             heading = torch.addcmul(h0, k, ds)
         return index, s0 + ds, d, heading
@@ -578,16 +581,6 @@ class Track:
             table = torch.stack(columns).contiguous().to(dtype)
             self._padded_cache[dtype] = table
         return table
-
-    def _sample_of_row(self) -> torch.Tensor:
-        """The centre-line sample (int64) of each row of the padded table (see _padded)."""
-        samples = self._padded_cache.get("samples")
-        if samples is None:
-            rows = torch.arange(self.centre.shape[0] + 2 * self._pad, device=self.device)
-            samples = self._padded_cache["samples"] = torch.remainder(
-                rows - self._pad, self.centre.shape[0]
-            )
-        return samples
 
     def _series_constants(self, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
         """1 and -1/3 as 0-dim tensors of ``dtype`` (one op each where a Python scalar needs
