@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from torchrl_srl.integration import normalised_performance, track_scales
+from torchrl_srl.experiments import normalised_performance, track_scales
 
 ROOT = Path(__file__).resolve().parents[1]
 

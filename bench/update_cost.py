@@ -32,7 +32,7 @@ import torch.nn.functional as F
 
 from torchrl_srl.envs.normalisation import normalise_track
 from torchrl_srl.envs.specs import make_observation_spec
-from torchrl_srl.integration.methods import Updater
+from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import downsample_pixels, make_srl_model
 from torchrl_srl.modules.model import SRLModel
 from torchrl_srl.objectives import PAPER_GAMMA, PAPER_TERMS, QFixLoss, sum_losses
@@ -60,7 +60,7 @@ def make_batch(batch: int, seed: int = 0):
 # --- TorchRL ---------------------------------------------------------------------------------
 class TorchRLImpl:
     """The library path as training runs it: the losses, optimiser and target updater of
-    :class:`~torchrl_srl.integration.Updater` (``DoubleDQNLoss`` on ``SRLModel.q_network``,
+    :class:`~torchrl_srl.methods.Updater` (``DoubleDQNLoss`` on ``SRLModel.q_network``,
     ``SRLLoss`` for eq. 9/10)."""
 
     def __init__(self, model: SRLModel, method: str, compile_loss: bool):

@@ -11,7 +11,7 @@
 import hydra
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.recipe import run_recipe
+from torchrl_srl.training.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="alt_torcs", version_base="1.3")

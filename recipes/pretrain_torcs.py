@@ -8,8 +8,8 @@ python recipes/pretrain_torcs.py method=rl budget=smoke
 import hydra
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.pretraining import pretrain_and_train
-from torchrl_srl.integration.recipe import run_recipe
+from torchrl_srl.training.pretraining import pretrain_and_train
+from torchrl_srl.training.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="pretrain_torcs", version_base="1.3")

@@ -8,7 +8,7 @@ python recipes/rl_torcs.py budget=smoke
 import hydra
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.recipe import run_recipe
+from torchrl_srl.training.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="rl_torcs", version_base="1.3")

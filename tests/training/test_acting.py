@@ -5,8 +5,8 @@ import torch
 from torchrl.collectors import Collector
 
 from torchrl_srl.envs import ProceduralRacingEnv
-from torchrl_srl.integration.factory import make_exploration_policy
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.factory import make_exploration_policy
 
 
 def _greedy_on_fresh_observations(model, batch):

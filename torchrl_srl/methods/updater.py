@@ -9,7 +9,7 @@
   fixed dataset (§V "Pre-training").
 
 Every method runs ``num_updates`` batch updates when :meth:`Updater.run` is called (``alt`` runs
-that many SRL updates and as many RL updates); :class:`~torchrl_srl.integration.UpdateSchedule`
+that many SRL updates and as many RL updates); :class:`~torchrl_srl.methods.UpdateSchedule`
 decides how many. The target network is hard-updated every ``target_update_interval`` RL
 updates (the paper only says "periodically").
 """

@@ -5,7 +5,7 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
-from torchrl_srl.integration.methods import Updater
+from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import PAPER_TERMS
 

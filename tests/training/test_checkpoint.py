@@ -6,8 +6,8 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_srl.integration import UpdateSchedule
-from torchrl_srl.integration.checkpoint import Checkpointer
+from torchrl_srl.methods import UpdateSchedule
+from torchrl_srl.training.checkpoint import Checkpointer
 
 
 def _run_parts():

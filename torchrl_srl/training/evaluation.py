@@ -14,8 +14,8 @@ import torch
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from torchrl_srl.integration.factory import make_exploration_policy
 from torchrl_srl.modules import SRLModel
+from torchrl_srl.training.factory import make_exploration_policy
 
 
 class BestParameters:

@@ -1,6 +1,6 @@
 import pytest
 
-from torchrl_srl.integration import UpdateSchedule
+from torchrl_srl.methods import UpdateSchedule
 
 
 def test_paper_schedule_samples_each_experience_sixteen_times_in_expectation():

@@ -9,7 +9,7 @@ from typing import Any
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from torchrl_srl.integration.training import train
+from torchrl_srl.training.loop import train
 
 
 def run_recipe(cfg: DictConfig, run: Callable[[DictConfig, Path], dict[str, Any]] = train) -> None:

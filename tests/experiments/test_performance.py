@@ -1,6 +1,6 @@
 import pytest
 
-from torchrl_srl.integration import normalised_performance, track_scales
+from torchrl_srl.experiments import normalised_performance, track_scales
 
 
 def _records():

@@ -2,14 +2,14 @@
 
 :func:`train` is what every recipe calls with its Hydra config. In order: after each collected
 chunk (``env.num_envs`` complete episodes, i.e. the paper's "after each episode" for one car)
-the transitions enter the replay buffer, and :class:`~torchrl_srl.integration.UpdateSchedule`
+the transitions enter the replay buffer, and :class:`~torchrl_srl.methods.UpdateSchedule`
 decides the number of updates (K * N_new / k), which the method's
-:class:`~torchrl_srl.integration.methods.Updater` runs. Every ``eval.interval_steps`` env steps
+:class:`~torchrl_srl.methods.Updater` runs. Every ``eval.interval_steps`` env steps
 the best parameters so far are evaluated on the test tracks; every ``checkpoint.interval_steps``
 the run is checkpointed. ``resume=<run dir>`` continues a killed run from its latest checkpoint.
 
 The run directory holds ``config.yaml`` (the resolved config), ``tb/`` (TensorBoard),
-``episodes.jsonl`` and ``eval.jsonl`` (the records :func:`~torchrl_srl.integration.track_scales`
+``episodes.jsonl`` and ``eval.jsonl`` (the records :func:`~torchrl_srl.experiments.track_scales`
 aggregates), ``checkpoints/`` and, at the end, ``model.pt`` (the final model's state_dict).
 """
 
@@ -30,17 +30,17 @@ from torchrl.record.loggers import TensorboardLogger
 from tqdm import tqdm
 
 from torchrl_srl.envs.rules import TerminationRules
-from torchrl_srl.integration.checkpoint import Checkpointer
-from torchrl_srl.integration.evaluation import BestParameters, Evaluator
-from torchrl_srl.integration.factory import (
+from torchrl_srl.methods.schedule import UpdateSchedule
+from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
+from torchrl_srl.modules import make_srl_model
+from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.training.checkpoint import Checkpointer
+from torchrl_srl.training.evaluation import BestParameters, Evaluator
+from torchrl_srl.training.factory import (
     available_modalities,
     make_env,
     make_exploration_policy,
 )
-from torchrl_srl.integration.methods import Updater, calibrate_qfix_coef
-from torchrl_srl.integration.schedule import UpdateSchedule
-from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import calibrate_coefficients
 
 log = logging.getLogger(__name__)
 

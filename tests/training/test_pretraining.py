@@ -1,8 +1,8 @@
 import pytest
 import torch
 
-from torchrl_srl.integration.pretraining import pretrain_and_train
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.pretraining import pretrain_and_train
 
 VECTOR_ONLY = "env.modalities=[track,car]"
 

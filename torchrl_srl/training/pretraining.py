@@ -23,10 +23,10 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_srl.integration.methods import Updater
-from torchrl_srl.integration.schedule import UpdateSchedule
-from torchrl_srl.integration.training import _present_terms, train, validate_config
+from torchrl_srl.methods.schedule import UpdateSchedule
+from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.loop import _present_terms, train, validate_config
 
 log = logging.getLogger(__name__)
 

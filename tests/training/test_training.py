@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from torchrl_srl.integration.training import train
+from torchrl_srl.training.loop import train
 
 VECTOR_ONLY = "env.modalities=[track,car]"
 
