@@ -73,6 +73,9 @@ eval:
   interval_steps: 10000  # Fig. 3: every 10^4 env steps ...
   steps: 2000            # appendix: ... 2000 env steps on each test track ...
   epsilon: 0.05          # appendix: ... with epsilon = 0.05
+  # ours: training-track states (evenly spaced over the replay buffer) the representation
+  # diagnostics fit their linear probes on (docs/diagnostics.md); 0 turns the diagnostics off.
+  diagnostics_samples: 2000
 
 checkpoint:
   interval_steps: 10000

@@ -15,6 +15,7 @@ aggregates), ``checkpoints/`` and, at the end, ``model.pt`` (the final model's s
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import math
@@ -29,6 +30,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.record.loggers import TensorboardLogger
 from tqdm import tqdm
 
+from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
@@ -65,6 +67,9 @@ def validate_config(cfg: DictConfig) -> None:
     for name, value in positive_ints.items():
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be a positive int, got {value!r}")
+    samples = cfg.eval.diagnostics_samples
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+        raise ValueError(f"eval.diagnostics_samples must be an int >= 0, got {samples!r}")
     reuse = cfg.buffer.sample_reuse
     if isinstance(reuse, bool) or not isinstance(reuse, int | float) or not reuse > 0:
         raise ValueError(f"buffer.sample_reuse must be a positive number, got {reuse!r}")
@@ -92,11 +97,20 @@ def validate_config(cfg: DictConfig) -> None:
         )
 
 
-def _rules(cfg: DictConfig) -> TerminationRules:
-    return TerminationRules(
+def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
+    """The :func:`make_env` arguments every env of a run shares (all but track, cars, modalities
+    and seed)."""
+    rules = TerminationRules(
         grace_period_s=cfg.env.grace_period_s,
         stop_speed_mps=cfg.env.stop_speed_mps,
         max_episode_steps=cfg.env.max_episode_steps,
+    )
+    return dict(
+        backend=cfg.env.backend,
+        frame_skip=cfg.env.frame_skip,
+        rules=rules,
+        device=cfg.device,
+        runoff_m=cfg.env.runoff_m,
     )
 
 
@@ -141,14 +155,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     torch.manual_seed(cfg.seed)
 
     # --- environments (unknown tracks and backends fail here, before any collection) ---------
-    rules = _rules(cfg)
-    env_kwargs = dict(
-        backend=cfg.env.backend,
-        frame_skip=cfg.env.frame_skip,
-        rules=rules,
-        device=cfg.device,
-        runoff_m=cfg.env.runoff_m,
-    )
+    env_kwargs = run_env_kwargs(cfg)
     env = make_env(
         track=cfg.env.train_track,
         num_envs=cfg.env.num_envs,
@@ -195,6 +202,11 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         list(cfg.env.test_tracks),
         steps=cfg.eval.steps,
         epsilon=cfg.eval.epsilon,
+        training_sample=functools.partial(
+            replay_sample, replay_buffer, cfg.eval.diagnostics_samples
+        )
+        if cfg.eval.diagnostics_samples
+        else None,
     )
     best = BestParameters()
     counters = dict(
@@ -340,7 +352,10 @@ def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
 
 
 def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
-    results = evaluator(best.state, model)
+    evaluation = evaluator(best.state, model)
+    results = evaluation.mean_reward
+    for tag, value in evaluation.diagnostics.scalars(cfg.env.train_track).items():
+        logger.log_scalar(tag, value, step=step)
     with open(run_dir / "eval.jsonl", "a") as f:
         for track, mean_reward in results.items():
             logger.log_scalar(f"eval/{track}/mean_reward", mean_reward, step=step)
@@ -352,6 +367,7 @@ def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
                 "run": str(run_dir),
                 "mean_reward": mean_reward,
                 "best_train_mean_reward": best.best_mean_reward,
+                "diagnostics": evaluation.diagnostics.record(track),
             }
             f.write(json.dumps(record) + "\n")
     log.info("eval at %d steps: %s", step, {k: round(v, 3) for k, v in results.items()})
