@@ -59,3 +59,13 @@ def test_the_command_line_diagnoses_a_saved_run(run_dir, capsys):
 def test_the_command_line_refuses_a_directory_that_is_no_run(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"no config\.yaml"):
         main([str(tmp_path)])
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True])
+def test_a_bad_diagnostics_sample_size_fails_before_collecting(bad, tmp_path):
+    cfg = load_config("rl_torcs", "budget=smoke", f"eval.diagnostics_samples={bad}")
+    with pytest.raises(
+        ValueError, match=f"eval.diagnostics_samples must be an int >= 0, got {bad}"
+    ):
+        train(cfg, run_dir=tmp_path)
+    assert not (tmp_path / "episodes.jsonl").exists()
