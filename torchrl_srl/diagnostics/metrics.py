@@ -69,7 +69,8 @@ class LinearProbe:
         features = (embedding - self.mean) / self.scale
         self.truth_mean = truth.mean(0)
         n, d = features.shape
-        gram = features.T @ features / n + ridge * torch.eye(d, dtype=features.dtype)
+        eye = torch.eye(d, dtype=features.dtype, device=features.device)
+        gram = features.T @ features / n + ridge * eye
         self.weight = torch.linalg.solve(gram, features.T @ (truth - self.truth_mean) / n)
 
     def predict(self, embedding: torch.Tensor) -> torch.Tensor:
@@ -104,11 +105,11 @@ def knn_mse(
     n = embedding.shape[0]
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k < n:
         raise ValueError(f"k must be an int in [1, {n - 1}] for {n} states, got {k!r}")
-    total = torch.zeros((), dtype=torch.float64)
+    total = torch.zeros((), dtype=torch.float64, device=embedding.device)
     for start in range(0, n, chunk):
         rows = slice(start, min(start + chunk, n))
         distance = torch.cdist(embedding[rows], embedding)
-        own = torch.arange(rows.start, rows.stop)
+        own = torch.arange(rows.start, rows.stop, device=embedding.device)
         distance[own - start, own] = float("inf")
         neighbours = distance.topk(k, dim=1, largest=False).indices
         gap = truth[neighbours] - truth[rows, None]
