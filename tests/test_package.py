@@ -36,7 +36,7 @@ def test_readme_opens_with_two_commands_and_ci_runs_the_second_verbatim():
     assert install_and_run.startswith("python3 -m venv") and "pip install" in install_and_run
     assert install_and_run.endswith("python recipes/alt_torcs.py")  # the main job
     for line in commands:
-        # Only the CPU build: an open torch requirement can pull a multi-GB CUDA wheel.
+        # One tested torch: the package's open range would let pip pick any release.
         assert "torch==2.13.0" in line
     assert "[test" in install_and_test
     ci = (ROOT / ".ci" / "run").read_text()

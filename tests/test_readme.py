@@ -1,0 +1,64 @@
+"""README.md's code blocks run as written.
+
+Python blocks are executed, each in a fresh namespace (their shapes and step counts are kept tiny
+so that this stays fast). Shell lines that run a recipe compose its Hydra config with the line's
+overrides (an unknown key or a bad value fails here, not in a user's terminal); ``python -m``
+lines name importable modules. The install lines are pinned by ``tests/test_package.py``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+_BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
+
+
+def _blocks(language: str) -> list[str]:
+    return [body for lang, body in _BLOCK.findall(README) if lang == language]
+
+
+def _shell_lines() -> list[str]:
+    lines = [line.strip() for block in _blocks("bash") for line in block.splitlines()]
+    # The venv + pip lines install the package (tests/test_package.py checks them).
+    return [line for line in lines if line.startswith("python ") and "pip install" not in line]
+
+
+def _config_name(script: Path) -> str:
+    match = re.search(r'config_name="([^"]+)"', script.read_text())
+    assert match, f"{script} has no @hydra.main(config_name=...)"
+    return match.group(1)
+
+
+def test_readme_has_python_and_shell_examples():
+    assert len(_blocks("python")) >= 3
+    assert any(line.startswith("python recipes/") for line in _shell_lines())
+
+
+@pytest.mark.parametrize("index", range(len(_blocks("python"))))
+def test_readme_python_block_runs(index, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # whatever a block writes stays out of the checkout
+    code = _blocks("python")[index]
+    exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "__readme__"})
+
+
+@pytest.mark.parametrize("line", _shell_lines())
+def test_readme_shell_line_names_a_real_command(line):
+    words = shlex.split(line)
+    if words[1] == "-m":
+        assert importlib.util.find_spec(words[2]) is not None, f"no module {words[2]}"
+        return
+    script = ROOT / words[1]
+    assert script.is_file(), f"README runs {words[1]}, which does not exist"
+    if script.parent.name != "recipes":
+        return
+    config_dir = script.parent / "config"
+    with initialize_config_dir(config_dir=str(config_dir), version_base="1.3"):
+        compose(config_name=_config_name(script), overrides=words[2:])
