@@ -4,6 +4,7 @@ Python blocks are executed, each in a fresh namespace (their shapes and step cou
 so that this stays fast). Shell lines that run a recipe compose its Hydra config with the line's
 overrides (an unknown key or a bad value fails here, not in a user's terminal); ``python -m``
 lines name importable modules. The install lines are pinned by ``tests/test_package.py``.
+Every repository path and relative link in README.md and docs/ exists.
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from hydra import compose, initialize_config_dir
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 _BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+_TOP_LEVEL = ("torchrl_srl/", "recipes/", "bench/", "docs/", "tests/", "scripts/", ".ci/")
 
 
 def _blocks(language: str) -> list[str]:
@@ -62,3 +65,21 @@ def test_readme_shell_line_names_a_real_command(line):
     config_dir = script.parent / "config"
     with initialize_config_dir(config_dir=str(config_dir), version_base="1.3"):
         compose(config_name=_config_name(script), overrides=words[2:])
+
+
+@pytest.mark.parametrize("document", DOCUMENTS, ids=lambda d: d.name)
+def test_paths_and_links_in_the_documents_exist(document):
+    text = document.read_text()
+    paths = [
+        token.rstrip(".,")
+        for token in re.findall(r"`([^`\s]+)`", text)
+        if token.startswith(_TOP_LEVEL) and "<" not in token  # "<name>" is a placeholder
+    ]
+    missing = [p for p in paths if not (ROOT / p).exists()]
+    links = re.findall(r"\]\(([^)#]+)\)|src=\"([^\"]+)\"", text)
+    missing += [
+        link
+        for link in (a or b for a, b in links)
+        if not link.startswith("http") and not (document.parent / link).exists()
+    ]
+    assert not missing, f"{document.name} names paths that do not exist: {missing}"

@@ -220,8 +220,12 @@ def test_bad_keys_shapes_and_settings_give_clear_errors(transitions):
         QFixLoss(model.q_network)(td)
     with pytest.raises(ValueError, match="reduction"):
         SlownessLoss(reduction="avg")
-    with pytest.raises(ValueError, match="unknown SRL terms"):
+    with pytest.raises(
+        ValueError, match=r"\['autoencoding_pixels'\]: it offers \['autoencoding_track'"
+    ):
         make_srl_terms(model, ["autoencoding_pixels"])
+    with pytest.raises(ValueError, match=r"unknown SRL term 'slow'.*'slowness'"):
+        make_srl_terms(model, ["slow"])
     with pytest.raises(ValueError, match="coefs name unknown terms"):
         SRLLoss(model.transition_encoder, {"slowness": SlownessLoss()}, coefs={"slow": 1.0})
     with pytest.raises(ValueError, match="no reconstruction target"):

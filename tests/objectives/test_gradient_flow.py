@@ -65,7 +65,9 @@ def test_forward_dynamics_target_gradient_follows_the_paper_unless_detached(tran
     model.transition_encoder(td)
     following = td["next", "embedding"]
     for detach, reaches in ((False, True), (True, False)):
-        term = make_srl_terms(model, ["forward_dynamics"], detach_forward_target=detach)
+        term = make_srl_terms(
+            model, ["forward_dynamics"], options={"forward_dynamics": {"detach_target": detach}}
+        )
         loss = sum_losses(term["forward_dynamics"](td))
         (grad,) = torch.autograd.grad(loss, [following], retain_graph=True, allow_unused=True)
         assert bool(grad is not None and grad.abs().sum() > 0) is reaches

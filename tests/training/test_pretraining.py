@@ -41,7 +41,14 @@ def test_pretraining_with_rl_loss_then_alt_runs(smoke_config, tmp_path):
 
 @pytest.mark.parametrize(
     ("override", "named"),
-    [("method=sim", "after pre-training"), ("pretrain.track=track1", "separate track")],
+    [
+        ("method=sim", "after pre-training"),
+        ("pretrain.track=track1", "separate track"),
+        (
+            "pretrain.objective=srl_only",
+            r"unknown pretrain.objective 'srl_only'.*\('srl', 'srl_rl'\)",
+        ),
+    ],
 )
 def test_bad_pretraining_settings_are_named(override, named, smoke_config, tmp_path):
     with pytest.raises(ValueError, match=named):

@@ -5,8 +5,10 @@
 - ``alt``: pre-draw the batches of a phase, snapshot their Q-values (Q^i), run the SRL phase on
   eq. (10): c_Qfix L_Qfix + c_SRL sum_i c_i L_SRL_i, then the same number of RL updates on eq. (2)
   with the same batches. ``c_Qfix = 0`` is the paper's "alt without Q-fix".
-- ``srl_only`` / ``srl_rl``: updates on the SRL terms alone, or on eq. (9), for pre-training on a
+- ``srl`` / ``srl_rl``: updates on the SRL terms alone, or on eq. (9), for pre-training on a
   fixed dataset (§V "Pre-training").
+
+Each method's ``run`` is registered in :mod:`torchrl_srl.methods.registry` (:data:`METHODS`).
 
 Every method runs ``num_updates`` batch updates when :meth:`Updater.run` is called (``alt`` runs
 that many SRL updates and as many RL updates); :class:`~torchrl_srl.methods.UpdateSchedule`
@@ -24,6 +26,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import HardUpdate
 
+from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.modules import SRLModel, reusing_embeddings
 from torchrl_srl.objectives import (
     QFixLoss,
@@ -34,15 +37,13 @@ from torchrl_srl.objectives import (
     unique_parameters,
 )
 
-METHODS = ("rl", "sim", "alt", "srl_only", "srl_rl")
-
 
 class Updater:
     """Owns the losses, the one Adam optimiser and the target updater of an agent.
 
     Args:
         model: the agent's :class:`~torchrl_srl.modules.SRLModel`.
-        method: one of :data:`METHODS`.
+        method: a name registered in :data:`~torchrl_srl.methods.registry.METHODS`.
         terms: SRL term names (``make_srl_terms``); ``probe``: those built probe-only.
         coefs: c_i per term; srl_coef: c_SRL; qfix_coef: c_Qfix (``alt`` only).
         gamma: discount; lr, betas: Adam; max_grad_norm: optional clipping.
@@ -74,9 +75,7 @@ class Updater:
         trainable: str = "all",
         reward_scale: float = 1.0,
     ) -> None:
-        if method not in METHODS:
-            raise ValueError(f"unknown method {method!r}: expected one of {METHODS}")
-        if method != "rl" and not terms:
+        if METHODS.get(method).needs_srl_terms and not terms:
             raise ValueError(f"method {method!r} needs at least one SRL term, got terms={terms!r}")
         if trainable not in ("all", "q_head"):
             raise ValueError(f"trainable must be 'all' or 'q_head', got {trainable!r}")
@@ -235,25 +234,7 @@ class Updater:
         metrics: dict[str, list] = defaultdict(list)
         if num_updates <= 0:
             return {}
-        if self.method == "alt":
-            remaining = num_updates
-            while remaining > 0:
-                phase = min(remaining, self.alt_phase_updates)
-                experiences = self.sample(replay_buffer, phase * batch_size)
-                batches = self.srl_phase(experiences, batch_size, metrics)
-                self.rl_phase(batches, metrics)
-                remaining -= phase
-        else:
-            loss_module = {
-                "rl": self.rl_loss,
-                "sim": self.sim_loss,
-                "srl_only": self.srl_only_loss,
-                "srl_rl": self.sim_loss,
-            }[self.method]
-            for _ in range(num_updates):
-                self.step(loss_module, self.sample(replay_buffer, batch_size), metrics)
-                if self.method in ("rl", "sim", "srl_rl"):
-                    self.target_updater.step()
+        METHODS.get(self.method).run(self, replay_buffer, num_updates, batch_size, metrics)
         return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
 
 

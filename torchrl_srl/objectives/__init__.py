@@ -2,9 +2,10 @@
 
 One file per equation: :mod:`.autoencoding` (3), :mod:`.reward_prediction` (4), :mod:`.slowness`
 (5), :mod:`.diversity` (6), :mod:`.inverse_dynamics` (7), :mod:`.forward_dynamics` (8),
-:mod:`.qfix` (11); :mod:`.composition` holds eq. (9)/(10) (:class:`SRLLoss`) and
-:mod:`.calibration` the c_i rule of §III-A. The RL term (2) is TorchRL's ``DQNLoss``
-without its redundant parameter swaps (:mod:`.dqn`, :func:`make_dqn_loss`).
+:mod:`.qfix` (11); :mod:`.composition` holds eq. (9)/(10) (:class:`SRLLoss`),
+:mod:`.calibration` the c_i rule of §III-A and :mod:`.registry` the terms by name
+(``srl.terms``). The RL term (2) is TorchRL's ``DQNLoss`` without its redundant parameter swaps
+(:mod:`.dqn`, :func:`make_dqn_loss`).
 
 Every SRL term reads ``embedding`` / ``("next", "embedding")`` written once per batch by
 :class:`~torchrl_srl.modules.TransitionEncoder`, returns ``TensorDict(loss_<name>=...)``, and
@@ -15,10 +16,8 @@ from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
 from torchrl_srl.objectives.calibration import calibrate_coefficients, embedding_gradient_norms
 from torchrl_srl.objectives.composition import (
     PAPER_GAMMA,
-    PAPER_TERMS,
     SRLLoss,
     make_dqn_loss,
-    make_srl_terms,
     sum_losses,
     unique_parameters,
 )
@@ -27,12 +26,21 @@ from torchrl_srl.objectives.dqn import DoubleDQNLoss
 from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
 from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
 from torchrl_srl.objectives.qfix import QFixLoss
+from torchrl_srl.objectives.registry import (
+    PAPER_TERMS,
+    SRL_TERMS,
+    SRLTerm,
+    make_srl_terms,
+    register_srl_term,
+    supported_terms,
+)
 from torchrl_srl.objectives.reward_prediction import RewardPredictionLoss
 from torchrl_srl.objectives.slowness import SlownessLoss
 
 __all__ = [
     "PAPER_GAMMA",
     "PAPER_TERMS",
+    "SRL_TERMS",
     "AutoEncodingLoss",
     "DiversityLoss",
     "DoubleDQNLoss",
@@ -41,11 +49,14 @@ __all__ = [
     "QFixLoss",
     "RewardPredictionLoss",
     "SRLLoss",
+    "SRLTerm",
     "SlownessLoss",
     "calibrate_coefficients",
     "embedding_gradient_norms",
     "make_dqn_loss",
     "make_srl_terms",
+    "register_srl_term",
     "sum_losses",
+    "supported_terms",
     "unique_parameters",
 ]

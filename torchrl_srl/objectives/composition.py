@@ -9,14 +9,14 @@ caller sums the entries whose name starts with ``"loss"`` (:func:`sum_losses`). 
 ``nn.Module`` that holds every network, its ``parameters()`` lists each shared parameter once,
 so ``Adam(srl_loss.parameters())`` is the one optimiser of eq. (9)/(10).
 
-Also here: :func:`make_srl_terms` (the paper's seven SRL terms on an :class:`SRLModel`),
-:func:`make_dqn_loss` (double DQN on the model's Q-network) and :func:`unique_parameters`.
+Also here: :func:`make_dqn_loss` (double DQN on the model's Q-network), :func:`sum_losses` and
+:func:`unique_parameters`; the SRL terms by name are in :mod:`.registry`.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -25,26 +25,10 @@ from torchrl.objectives import LossModule
 
 from torchrl_srl.modules.embedding import TransitionEncoder, reusing_embeddings
 from torchrl_srl.modules.model import SRLModel
-from torchrl_srl.objectives.autoencoding import AutoEncodingLoss
 from torchrl_srl.objectives.common import SRLLossBase
-from torchrl_srl.objectives.diversity import DiversityLoss
 from torchrl_srl.objectives.dqn import DoubleDQNLoss
-from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
-from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
 from torchrl_srl.objectives.qfix import QFixLoss
-from torchrl_srl.objectives.reward_prediction import RewardPredictionLoss
-from torchrl_srl.objectives.slowness import SlownessLoss
 
-#: The paper's SRL terms (§II-B..E with pixels and track auto-encoded, §IV).
-PAPER_TERMS: tuple[str, ...] = (
-    "autoencoding_pixels",
-    "autoencoding_track",
-    "reward_prediction",
-    "slowness",
-    "diversity",
-    "inverse_dynamics",
-    "forward_dynamics",
-)
 #: Discount factor of the appendix.
 PAPER_GAMMA = 0.95
 
@@ -76,53 +60,6 @@ def make_dqn_loss(
     )
     loss.make_value_estimator(gamma=gamma)
     return loss
-
-
-def make_srl_terms(
-    model: SRLModel,
-    names: Sequence[str] | None = None,
-    *,
-    probe: Iterable[str] = (),
-    detach_forward_target: bool = False,
-) -> dict[str, LossModule]:
-    """The SRL LossModules named in ``names`` on the heads of ``model``.
-
-    ``names`` defaults to the paper's terms the model supports (auto-encoding terms exist only
-    for the modalities it reconstructs). ``probe`` names terms built in probe-only mode.
-    """
-    if names is None:
-        reconstructed = {f"autoencoding_{m}" for m in model.decoders}
-        names = [n for n in PAPER_TERMS if not n.startswith("autoencoding_") or n in reconstructed]
-    probe = set(probe)
-    stray = probe - set(names)
-    if stray:
-        raise ValueError(f"probe names terms {sorted(stray)} that are not built ({names})")
-    builders = {
-        "reward_prediction": lambda p: RewardPredictionLoss(model.reward_head, probe=p),
-        "slowness": lambda p: SlownessLoss(probe=p),
-        "diversity": lambda p: DiversityLoss(probe=p),
-        "inverse_dynamics": lambda p: InverseDynamicsLoss(model.inverse_head, probe=p),
-        "forward_dynamics": lambda p: ForwardDynamicsLoss(
-            model.forward_head, detach_target=detach_forward_target, probe=p
-        ),
-    }
-    for modality, decoder in model.decoders.items():
-        builders[f"autoencoding_{modality}"] = lambda p, d=decoder, m=modality: AutoEncodingLoss(
-            d, modality=m, probe=p
-        )
-    unknown = [n for n in names if n not in builders]
-    if unknown:
-        raise ValueError(f"unknown SRL terms {unknown}: this model offers {sorted(builders)}")
-    terms = {name: builders[name](name in probe) for name in names}
-    emb, next_emb = model.transition_encoder.out_keys
-    for term in terms.values():
-        fields = term.tensor_keys.__dataclass_fields__
-        renames = {
-            k: v for k, v in (("embedding", emb), ("next_embedding", next_emb)) if k in fields
-        }
-        if renames:
-            term.set_keys(**renames)
-    return terms
 
 
 class SRLLoss(LossModule):

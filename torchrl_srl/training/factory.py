@@ -1,9 +1,10 @@
-"""Building the pieces a run wires together: environments (either backend) and exploration."""
+"""Building the pieces a run wires together: environments (the registered backends) and exploration."""
 
 from __future__ import annotations
 
 import functools
 import logging
+from collections.abc import Callable
 
 import torch
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
@@ -12,10 +13,61 @@ from torchrl.modules import EGreedyModule
 
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
 from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.registry import Registry
 
 log = logging.getLogger(__name__)
 
-BACKENDS = ("procedural", "torcs")
+
+def make_procedural_env(
+    track: str,
+    *,
+    num_envs: int,
+    pixels: bool,
+    frame_skip: int,
+    rules: TerminationRules,
+    device: str | torch.device,
+    runoff_m: float,
+) -> EnvBase:
+    """The stand-in: all ``num_envs`` cars batched in one env."""
+    from torchrl_srl.envs.procedural import ProceduralRacingEnv
+
+    return ProceduralRacingEnv(
+        track,
+        batch_size=num_envs,
+        pixels=pixels,
+        device=device,
+        frame_skip=frame_skip,
+        rules=rules,
+        runoff_m=runoff_m,
+    )
+
+
+def make_torcs_env(
+    track: str,
+    *,
+    num_envs: int,
+    pixels: bool,
+    frame_skip: int,
+    rules: TerminationRules,
+    device: str | torch.device,
+    runoff_m: float,
+) -> EnvBase:
+    """Real TORCS: one simulator per car (a ``SerialEnv`` when ``num_envs > 1``), in GUI mode
+    with ``pixels``. ``runoff_m`` is the stand-in's barrier; TORCS's tracks have their own walls."""
+    from torchrl_srl.envs.torcs import TorcsEnv
+
+    # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
+    # mode); leave "pixels" out of env.modalities for the fast console backend.
+    make_one = functools.partial(
+        TorcsEnv, track, pixels=pixels, frame_skip=frame_skip, rules=rules, device=device
+    )
+    return make_one() if num_envs == 1 else SerialEnv(num_envs, make_one)
+
+
+#: ``env.backend`` -> a factory with :func:`make_procedural_env`'s signature.
+ENV_BACKENDS: Registry[Callable[..., EnvBase]] = Registry("env backend")
+ENV_BACKENDS.register("procedural", make_procedural_env)
+ENV_BACKENDS.register("torcs", make_torcs_env)
 
 
 def make_env(
@@ -30,42 +82,20 @@ def make_env(
     seed: int | None = None,
     runoff_m: float = 5.0,
 ) -> EnvBase:
-    """``num_envs`` cars on ``track`` with the ``procedural`` stand-in or real ``torcs``.
-
-    The stand-in batches its cars in one env (``batch_size=num_envs``); TORCS runs one simulator
-    per car (a ``SerialEnv`` of ``TorcsEnv`` when ``num_envs > 1``), in GUI mode when the
-    modalities include ``pixels``.
-    """
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown env backend {backend!r}: expected one of {BACKENDS}")
+    """``num_envs`` cars on ``track`` with the registered ``backend`` (:data:`ENV_BACKENDS`),
+    observing ``pixels`` when the modalities include it; seeded when ``seed`` is given."""
+    factory = ENV_BACKENDS.get(backend)
     if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
         raise ValueError(f"env.num_envs must be a positive int, got {num_envs!r}")
-    if backend == "procedural":
-        from torchrl_srl.envs.procedural import ProceduralRacingEnv
-
-        env = ProceduralRacingEnv(
-            track,
-            batch_size=num_envs,
-            pixels="pixels" in modalities,
-            device=device,
-            frame_skip=frame_skip,
-            rules=rules,
-            runoff_m=runoff_m,
-        )
-    else:
-        from torchrl_srl.envs.torcs import TorcsEnv
-
-        # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
-        # mode); leave "pixels" out of env.modalities for the fast console backend.
-        make_one = functools.partial(
-            TorcsEnv,
-            track,
-            pixels="pixels" in modalities,
-            frame_skip=frame_skip,
-            rules=rules,
-            device=device,
-        )
-        env = make_one() if num_envs == 1 else SerialEnv(num_envs, make_one)
+    env = factory(
+        track,
+        num_envs=num_envs,
+        pixels="pixels" in modalities,
+        frame_skip=frame_skip,
+        rules=rules,
+        device=device,
+        runoff_m=runoff_m,
+    )
     if seed is not None:
         env.set_seed(seed)
     return env

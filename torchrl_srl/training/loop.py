@@ -32,10 +32,11 @@ from tqdm import tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.objectives import calibrate_coefficients, supported_terms
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.evaluation import BestParameters, Evaluator
 from torchrl_srl.training.factory import (
@@ -46,15 +47,13 @@ from torchrl_srl.training.factory import (
 
 log = logging.getLogger(__name__)
 
-TRAINING_METHODS = ("rl", "sim", "alt")
 #: Policy outputs the collector writes; stale as soon as the networks change, so not stored.
 _POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value")
 
 
 def validate_config(cfg: DictConfig) -> None:
     """Fail fast, naming the bad value, before anything is built or collected."""
-    if cfg.method not in TRAINING_METHODS:
-        raise ValueError(f"unknown method {cfg.method!r}: expected one of {TRAINING_METHODS}")
+    METHODS.get(cfg.method, online=True)
     positive_ints = {
         "total_steps": cfg.total_steps,
         "threads": cfg.threads,
@@ -170,7 +169,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     if cfg.init.model:
         model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
         log.info("initialised the model from %s", cfg.init.model)
-    terms = [] if cfg.method == "rl" else _present_terms(cfg.srl.terms, model)
+    terms = [] if cfg.method == "rl" else supported_terms(cfg.srl.terms, model)
     coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
     qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
     updater = Updater(
@@ -297,18 +296,6 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         collector.shutdown()
         evaluator.close()
     return {**counters, "num_updates": updater.num_updates, "run_dir": str(run_dir)}
-
-
-def _present_terms(names, model) -> list[str]:
-    """The configured SRL terms this model can have (auto-encoding needs its modality)."""
-    kept = []
-    for name in names:
-        modality = name.removeprefix("autoencoding_")
-        if name.startswith("autoencoding_") and modality not in model.decoders:
-            log.warning("dropping %s: the model does not observe %s", name, modality)
-            continue
-        kept.append(name)
-    return kept
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:

@@ -23,27 +23,24 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.training.loop import _present_terms, train, validate_config
+from torchrl_srl.objectives import supported_terms
+from torchrl_srl.training.loop import train, validate_config
 
 log = logging.getLogger(__name__)
-
-THEN_METHODS = ("rl", "alt", "fixed")
-OBJECTIVES = {"srl": "srl_only", "srl_rl": "srl_rl"}
 
 
 def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     """Run the three stages; returns the final stage's counters."""
-    if cfg.method not in THEN_METHODS:
+    then_methods = (*METHODS.names(after_pretraining=True), "fixed")
+    if cfg.method not in then_methods:
         raise ValueError(
-            f"unknown method {cfg.method!r} after pre-training: expected {THEN_METHODS}"
+            f"unknown method {cfg.method!r} after pre-training: expected {then_methods}"
         )
-    if cfg.pretrain.objective not in OBJECTIVES:
-        raise ValueError(
-            f"unknown pretrain.objective {cfg.pretrain.objective!r}: expected {tuple(OBJECTIVES)}"
-        )
+    METHODS.get(cfg.pretrain.objective, what="pretrain.objective", pretraining=True)
     if cfg.pretrain.track in (cfg.env.train_track, *cfg.env.test_tracks):
         raise ValueError(
             f"pretrain.track {cfg.pretrain.track!r} must be a separate track, not one of the "
@@ -84,8 +81,8 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim)
     updater = Updater(
         model,
-        OBJECTIVES[cfg.pretrain.objective],
-        terms=_present_terms(cfg.srl.terms, model),
+        cfg.pretrain.objective,
+        terms=supported_terms(cfg.srl.terms, model),
         coefs=None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs),
         srl_coef=cfg.srl.srl_coef,
         gamma=cfg.rl.gamma,
