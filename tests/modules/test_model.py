@@ -7,7 +7,7 @@ from tensordict import TensorDict
 from torchrl_srl.envs.actions import NUM_ACTIONS
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
 from torchrl_srl.envs.normalisation import normalise_car, normalise_track
-from torchrl_srl.envs.specs import make_observation_spec
+from torchrl_srl.envs.specs import random_transitions as transitions
 from torchrl_srl.modules import (
     AffineHead,
     MultimodalEncoder,
@@ -19,16 +19,6 @@ from torchrl_srl.modules import (
 )
 
 SUBSETS = [s for r in range(1, 4) for s in itertools.combinations(OBSERVATION_KEYS, r)]
-
-
-def transitions(batch=4, modalities=OBSERVATION_KEYS, seed=0):
-    torch.manual_seed(seed)
-    flags = {m: m in modalities for m in OBSERVATION_KEYS}
-    spec = make_observation_spec((batch,), state=False, **flags)
-    td = spec.rand()
-    td["next"] = spec.rand()
-    td["action"] = torch.randint(0, NUM_ACTIONS, (batch,))
-    return td
 
 
 @pytest.mark.parametrize("modalities", SUBSETS, ids="+".join)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import torch
+from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, TensorSpec, Unbounded
 
 from torchrl_srl.envs.actions import NUM_ACTIONS
@@ -15,6 +16,7 @@ from torchrl_srl.envs.constants import (
     IMAGE_CHANNELS,
     IMAGE_SIZE,
     NUM_TRACK_SENSORS,
+    OBSERVATION_KEYS,
     PIXELS_KEY,
     STATE_KEY,
     TRACK_KEY,
@@ -109,3 +111,29 @@ def make_done_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Comp
         return Categorical(2, shape=(*bs, 1), dtype=torch.bool, device=device)
 
     return Composite(done=flag(), terminated=flag(), truncated=flag(), shape=bs, device=device)
+
+
+def random_transitions(
+    batch_size: int, modalities: Sequence[str] = OBSERVATION_KEYS, seed: int = 0
+) -> TensorDict:
+    """A replay-like batch of ``batch_size`` random transitions shaped by the specs: the
+    ``modalities`` and their ``("next", ...)`` readings, ``action`` indices, ``("next",
+    "reward")`` and the done flags, and distinct storage ``index`` values (as a TorchRL replay
+    buffer writes on ``sample``). For examples and tests; seeds torch's global generator too.
+
+    >>> batch = random_transitions(4, ("track", "car"))
+    >>> sorted(batch.keys()), batch["next", "track"].shape
+    (['action', 'car', 'index', 'next', 'track'], torch.Size([4, 19]))
+    """
+    generator = torch.Generator().manual_seed(seed)
+    torch.manual_seed(seed)  # spec.rand() draws from the global generator
+    flags = {m: m in modalities for m in OBSERVATION_KEYS}
+    spec = make_observation_spec((batch_size,), state=False, **flags)
+    td = spec.rand()
+    td["next"] = spec.rand()
+    td["action"] = torch.randint(0, NUM_ACTIONS, (batch_size,), generator=generator)
+    td["next", "reward"] = torch.randn(batch_size, 1, generator=generator)
+    td["next", "done"] = torch.zeros(batch_size, 1, dtype=torch.bool)
+    td["next", "terminated"] = torch.rand(batch_size, 1, generator=generator) < 0.2
+    td["index"] = torch.randperm(1000, generator=generator)[:batch_size]
+    return td

@@ -36,6 +36,7 @@ from torchrl_srl.objectives import (
     sum_losses,
     unique_parameters,
 )
+from torchrl_srl.objectives.calibration import embedding_gradient_norm
 
 
 class Updater:
@@ -238,11 +239,6 @@ class Updater:
         return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
 
 
-def _embedding_gradient_norm(loss: torch.Tensor, embeddings: Sequence[torch.Tensor]) -> float:
-    grads = torch.autograd.grad(loss, embeddings, retain_graph=True, allow_unused=True)
-    return float(sum(g.pow(2).sum() for g in grads if g is not None) ** 0.5)
-
-
 def calibrate_qfix_coef(
     updater: Updater, experiences: TensorDictBase, batch_size: int
 ) -> tuple[float, float, float]:
@@ -264,8 +260,8 @@ def calibrate_qfix_coef(
         with reusing_embeddings():  # differentiate through the embeddings just written
             rl_loss = sum_losses(probe.dqn(td.copy()))
             qfix_loss = sum_losses(probe.qfix(td))
-        rl_norm += _embedding_gradient_norm(rl_loss, embeddings)
-        qfix_norm += _embedding_gradient_norm(qfix_loss, embeddings)
+        rl_norm += embedding_gradient_norm(rl_loss, embeddings)
+        qfix_norm += embedding_gradient_norm(qfix_loss, embeddings)
     if qfix_norm == 0.0:
         raise ValueError("the SRL phase left the Q-values unchanged: cannot calibrate c_Qfix")
     return rl_norm / qfix_norm, rl_norm / len(batches), qfix_norm / len(batches)

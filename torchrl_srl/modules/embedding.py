@@ -27,7 +27,7 @@ from collections.abc import Iterator, Mapping, Sequence
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
-from tensordict.utils import NestedKey
+from tensordict.utils import NestedKey, unravel_key
 from torch import nn
 
 from torchrl_srl.envs.constants import (
@@ -156,8 +156,8 @@ class TransitionEncoder(TensorDictModuleBase):
         super().__init__()
         self.encoder = encoder
         out_key = encoder.out_keys[0]
-        self.in_keys = [*encoder.in_keys, *[_next(k) for k in encoder.in_keys]]
-        self.out_keys = [out_key, _next(out_key)]
+        self.in_keys = [*encoder.in_keys, *[unravel_key(("next", k)) for k in encoder.in_keys]]
+        self.out_keys = [out_key, unravel_key(("next", out_key))]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         root = self.encoder.read(tensordict)
@@ -261,7 +261,3 @@ def _attribute(module: nn.Module, name: str) -> torch.Tensor:
 
 def _same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:
     return a.data_ptr() == b.data_ptr() and a.shape == b.shape and a.stride() == b.stride()
-
-
-def _next(key: NestedKey) -> tuple[str, ...]:
-    return ("next", *((key,) if isinstance(key, str) else key))

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from tensordict.nn import TensorDictModule, TensorDictSequential
-from tensordict.utils import NestedKey
+from tensordict.utils import NestedKey, unravel_key
 from torch import nn
 from torchrl.data import Categorical
 from torchrl.modules import QValueModule
@@ -76,7 +76,7 @@ class SRLModel(nn.Module):
     ) -> None:
         super().__init__()
         emb = encoder.out_keys[0]
-        next_emb = ("next", *((emb,) if isinstance(emb, str) else emb))
+        next_emb = unravel_key(("next", emb))
         dim = encoder.embedding_dim
         self.encoder = encoder
         self.transition_encoder = TransitionEncoder(encoder)

@@ -15,13 +15,26 @@ It prints the measured norms and the chosen c_i.
 from __future__ import annotations
 
 import statistics
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import torch
 from tensordict import TensorDictBase
 
 from torchrl_srl.modules.embedding import reusing_embeddings
 from torchrl_srl.objectives.composition import SRLLoss, sum_losses
+
+
+def embedding_gradient_norm(loss: torch.Tensor, embeddings: Sequence[torch.Tensor]) -> float:
+    """||d loss / d embeddings||_2 over all of ``embeddings`` together (0 when none reaches them).
+
+    Keeps the graph, so that several losses can be differentiated on the same embeddings.
+
+    >>> embedding = torch.ones(2, 3, requires_grad=True)
+    >>> embedding_gradient_norm((2 * embedding).sum(), [embedding])  # sqrt(6 * 2^2)
+    4.898979...
+    """
+    grads = torch.autograd.grad(loss, embeddings, retain_graph=True, allow_unused=True)
+    return float(sum(g.pow(2).sum() for g in grads if g is not None) ** 0.5)
 
 
 def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -> dict[str, float]:
@@ -45,9 +58,7 @@ def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -
             with reusing_embeddings():  # differentiate through the embeddings just written
                 values["rl"] = sum_losses(loss.rl_loss(td.copy()))
         for name, value in values.items():
-            grads = torch.autograd.grad(value, embeddings, retain_graph=True, allow_unused=True)
-            norm = sum(g.pow(2).sum() for g in grads if g is not None)
-            sums[name] = sums.get(name, 0.0) + float(torch.as_tensor(norm).sqrt())
+            sums[name] = sums.get(name, 0.0) + embedding_gradient_norm(value, embeddings)
         count += 1
     if count == 0:
         raise ValueError("embedding_gradient_norms needs at least one batch")

@@ -20,15 +20,10 @@ import dataclasses
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
-from tensordict.utils import NestedKey
+from tensordict.utils import NestedKey, unravel_key
 from torchrl.objectives import LossModule
 
 REDUCTIONS = ("mean", "sum", "none")
-
-
-def next_key(key: NestedKey) -> tuple[str, ...]:
-    """``("next", *key)``."""
-    return ("next", *((key,) if isinstance(key, str) else key))
 
 
 class SRLLossBase(LossModule):
@@ -63,7 +58,7 @@ class SRLLossBase(LossModule):
             if field.name == "priority_weight":
                 continue
             key = getattr(self.tensor_keys, field.name)
-            keys.append(next_key(key) if field.name in self._next_fields else key)
+            keys.append(unravel_key(("next", key)) if field.name in self._next_fields else key)
         for name in self._head_names:
             keys.extend(getattr(self, name).in_keys)
         return keys

@@ -8,9 +8,9 @@ from typing import ClassVar
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
-from tensordict.utils import NestedKey
+from tensordict.utils import NestedKey, unravel_key
 
-from torchrl_srl.objectives.common import SRLLossBase, check_same_shape, next_key, squared_norm
+from torchrl_srl.objectives.common import SRLLossBase, check_same_shape, squared_norm
 
 
 class RewardPredictionLoss(SRLLossBase):
@@ -44,6 +44,6 @@ class RewardPredictionLoss(SRLLossBase):
 
     def _per_sample(self, tensordict: TensorDictBase) -> torch.Tensor:
         prediction = self._run_head(self.reward_head, tensordict)
-        target = self._get(tensordict, next_key(self.tensor_keys.reward))
+        target = self._get(tensordict, unravel_key(("next", self.tensor_keys.reward)))
         check_same_shape(self, "reward", prediction, target)
         return squared_norm(prediction - target, tensordict.batch_dims)
