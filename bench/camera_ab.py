@@ -13,38 +13,16 @@ Run: ``PYTHONPATH=. python bench/camera_ab.py --base HEAD~1`` (``--help`` for op
 
 from __future__ import annotations
 
-import importlib.util
-import subprocess
-import tempfile
-from pathlib import Path
-
-from ab_runs import ab_parser, interleaved_ms_per_step, parse_ab_args, report
+from ab import ab_parser, interleaved_ms_per_step, load_file_at, parse_ab_args, report
 
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
 CAMERA_PATH = "torchrl_srl/envs/procedural/camera.py"
 
 
-def load_camera_module(rev: str):
-    """The camera module as of git revision ``rev``, imported under another name."""
-    try:
-        source = subprocess.run(
-            ["git", "show", f"{rev}:{CAMERA_PATH}"], capture_output=True, text=True, check=True
-        ).stdout
-    except subprocess.CalledProcessError as err:
-        raise SystemExit(f"--base {rev!r}: git show failed: {err.stderr.strip()}") from err
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "camera_base.py"
-        path.write_text(source)
-        spec = importlib.util.spec_from_file_location("camera_base", path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    return module
-
-
 def main() -> None:
     args = parse_ab_args(ab_parser(__doc__, "camera", rounds=20, block=50))
-    base = load_camera_module(args.base)
+    base = load_file_at(args.base, CAMERA_PATH, "camera_base")
     envs = {}
     for side in ("base", "this"):
         env = ProceduralRacingEnv(args.track, batch_size=args.batch, pixels=True)

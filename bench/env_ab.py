@@ -15,41 +15,10 @@ Run: ``PYTHONPATH=. python bench/env_ab.py --base HEAD~1`` (``--help`` for optio
 
 from __future__ import annotations
 
-import importlib
-import io
-import subprocess
-import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
-from ab_runs import ab_parser, interleaved_ms_per_step, parse_ab_args, report
-
-PACKAGE = "torchrl_srl"
-
-
-def import_base(rev: str, folder: Path):
-    """``ProceduralRacingEnv`` of the package as of git revision ``rev`` (extracted into
-    ``folder``); the base's modules stay in ``sys.modules`` under ``base_`` names."""
-    try:
-        archive = subprocess.run(
-            ["git", "archive", "--format=tar", rev, PACKAGE], capture_output=True, check=True
-        ).stdout
-    except subprocess.CalledProcessError as err:
-        message = err.stderr.decode().strip()
-        raise SystemExit(f"--base {rev!r}: git archive failed: {message}") from err
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(folder, filter="data")
-    if any(name == PACKAGE or name.startswith(PACKAGE + ".") for name in sys.modules):
-        raise SystemExit(f"{PACKAGE} was imported before the base: run this script directly")
-    sys.path.insert(0, str(folder))
-    try:
-        env_class = importlib.import_module(f"{PACKAGE}.envs.procedural").ProceduralRacingEnv
-    finally:
-        sys.path.pop(0)
-    for name in [n for n in sys.modules if n == PACKAGE or n.startswith(PACKAGE + ".")]:
-        sys.modules["base_" + name] = sys.modules.pop(name)
-    return env_class
+from ab import ab_parser, import_package_at, interleaved_ms_per_step, parse_ab_args, report
 
 
 def main() -> None:
@@ -57,7 +26,8 @@ def main() -> None:
     parser.add_argument("--no-pixels", dest="pixels", action="store_false")
     args = parse_ab_args(parser)
     with tempfile.TemporaryDirectory() as folder:
-        base_class = import_base(args.base, Path(folder))
+        base = import_package_at(args.base, Path(folder), "torchrl_srl.envs.procedural")
+        base_class = base.ProceduralRacingEnv
         from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
         envs = {

@@ -1,5 +1,5 @@
-"""What bench/camera_ab.py and bench/env_ab.py share: their options, and blocks of steps of two
-envs interleaved in one process (the order swapped every round), timed on CPU time."""
+"""The options of an A/B run, blocks of steps of two envs interleaved in one process (the order
+swapped every round, timed on CPU time), and the report."""
 
 from __future__ import annotations
 

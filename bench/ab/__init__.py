@@ -1,0 +1,17 @@
+"""A/B helpers for the bench scripts: a checkout against a git revision, in one process.
+
+``bench/env_ab.py`` and ``bench/camera_ab.py`` use them; a script in ``bench/`` imports them as
+``from ab import ...`` (Python puts the script's folder first on ``sys.path``).
+"""
+
+from ab.revision import import_package_at, load_file_at
+from ab.runs import ab_parser, interleaved_ms_per_step, parse_ab_args, report
+
+__all__ = [
+    "ab_parser",
+    "import_package_at",
+    "interleaved_ms_per_step",
+    "load_file_at",
+    "parse_ab_args",
+    "report",
+]
