@@ -9,9 +9,9 @@ def test_a_registered_backend_is_built_by_name_with_the_runs_settings(monkeypatc
     monkeypatch.setattr(ENV_BACKENDS, "_entries", dict(ENV_BACKENDS._entries))
     seen = {}
 
-    def make_recorded_env(track, **settings):
-        seen.update(settings, track=track)
-        return ProceduralRacingEnv(track, batch_size=settings["num_envs"], pixels=False)
+    def make_recorded_env(track, settings):
+        seen.update(track=track, settings=settings)
+        return ProceduralRacingEnv(track, batch_size=settings.num_envs, pixels=settings.pixels)
 
     ENV_BACKENDS.register("recorded", make_recorded_env)
     env = make_env(
@@ -24,7 +24,8 @@ def test_a_registered_backend_is_built_by_name_with_the_runs_settings(monkeypatc
         seed=0,
     )
     assert env.batch_size == (3,)
-    assert seen["track"] == "track2" and seen["pixels"] is False and seen["frame_skip"] == 5
+    assert seen["track"] == "track2"
+    assert seen["settings"].pixels is False and seen["settings"].frame_skip == 5
 
 
 def test_unknown_backend_is_an_error_listing_the_registered_ones():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import torch
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
@@ -18,54 +19,53 @@ from torchrl_srl.registry import Registry
 log = logging.getLogger(__name__)
 
 
-def make_procedural_env(
-    track: str,
-    *,
-    num_envs: int,
-    pixels: bool,
-    frame_skip: int,
-    rules: TerminationRules,
-    device: str | torch.device,
-    runoff_m: float,
-) -> EnvBase:
+@dataclass(frozen=True)
+class EnvSettings:
+    """What a backend factory gets besides the track: the run's env settings."""
+
+    num_envs: int
+    pixels: bool
+    frame_skip: int
+    rules: TerminationRules
+    device: str | torch.device
+    runoff_m: float  # the stand-in's barrier; TORCS's tracks have walls of their own
+
+
+def make_procedural_env(track: str, settings: EnvSettings) -> EnvBase:
     """The stand-in: all ``num_envs`` cars batched in one env."""
     from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
     return ProceduralRacingEnv(
         track,
-        batch_size=num_envs,
-        pixels=pixels,
-        device=device,
-        frame_skip=frame_skip,
-        rules=rules,
-        runoff_m=runoff_m,
+        batch_size=settings.num_envs,
+        pixels=settings.pixels,
+        device=settings.device,
+        frame_skip=settings.frame_skip,
+        rules=settings.rules,
+        runoff_m=settings.runoff_m,
     )
 
 
-def make_torcs_env(
-    track: str,
-    *,
-    num_envs: int,
-    pixels: bool,
-    frame_skip: int,
-    rules: TerminationRules,
-    device: str | torch.device,
-    runoff_m: float,
-) -> EnvBase:
+def make_torcs_env(track: str, settings: EnvSettings) -> EnvBase:
     """Real TORCS: one simulator per car (a ``SerialEnv`` when ``num_envs > 1``), in GUI mode
-    with ``pixels``. ``runoff_m`` is the stand-in's barrier; TORCS's tracks have their own walls."""
+    with ``pixels``."""
     from torchrl_srl.envs.torcs import TorcsEnv
 
     # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
     # mode); leave "pixels" out of env.modalities for the fast console backend.
     make_one = functools.partial(
-        TorcsEnv, track, pixels=pixels, frame_skip=frame_skip, rules=rules, device=device
+        TorcsEnv,
+        track,
+        pixels=settings.pixels,
+        frame_skip=settings.frame_skip,
+        rules=settings.rules,
+        device=settings.device,
     )
-    return make_one() if num_envs == 1 else SerialEnv(num_envs, make_one)
+    return make_one() if settings.num_envs == 1 else SerialEnv(settings.num_envs, make_one)
 
 
-#: ``env.backend`` -> a factory with :func:`make_procedural_env`'s signature.
-ENV_BACKENDS: Registry[Callable[..., EnvBase]] = Registry("env backend")
+#: ``env.backend`` -> a factory ``(track, EnvSettings) -> EnvBase``.
+ENV_BACKENDS: Registry[Callable[[str, EnvSettings], EnvBase]] = Registry("env backend")
 ENV_BACKENDS.register("procedural", make_procedural_env)
 ENV_BACKENDS.register("torcs", make_torcs_env)
 
@@ -87,15 +87,8 @@ def make_env(
     factory = ENV_BACKENDS.get(backend)
     if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
         raise ValueError(f"env.num_envs must be a positive int, got {num_envs!r}")
-    env = factory(
-        track,
-        num_envs=num_envs,
-        pixels="pixels" in modalities,
-        frame_skip=frame_skip,
-        rules=rules,
-        device=device,
-        runoff_m=runoff_m,
-    )
+    settings = EnvSettings(num_envs, "pixels" in modalities, frame_skip, rules, device, runoff_m)
+    env = factory(track, settings)
     if seed is not None:
         env.set_seed(seed)
     return env
