@@ -18,6 +18,13 @@ class UpdateSchedule:
     With a batched env (B cars), call it with the transitions of every finished chunk, whatever its
     size: the update-to-data ratio K / k is the same as the per-episode schedule of the paper,
     only the granularity at which updates are interleaved with collection changes.
+
+    >>> schedule = UpdateSchedule(sample_reuse=16, batch_size=16)  # K = k = 16
+    >>> schedule.updates_for(100), schedule.updates_for(1)
+    (100, 1)
+    >>> half = UpdateSchedule(sample_reuse=8, batch_size=16)
+    >>> [half.updates_for(3) for _ in range(2)]  # the fraction is carried to the next chunk
+    [1, 2]
     """
 
     def __init__(self, sample_reuse: float = 16, batch_size: int = 16) -> None:

@@ -55,6 +55,16 @@ class Updater:
             learns, §V "SR fixed").
         reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample` applies
             it); what the replay buffer stores, and every logged reward, stays unscaled.
+
+    >>> from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> replay = TensorDictReplayBuffer(storage=LazyTensorStorage(100))
+    >>> _ = replay.extend(random_transitions(64, ("track", "car")).exclude("index"))
+    >>> updater = Updater(make_srl_model(("track", "car")), "alt", terms=["slowness", "diversity"])
+    >>> metrics = updater.run(replay, num_updates=2, batch_size=16)
+    >>> updater.num_updates, sorted(k for k in metrics if k.startswith("loss"))  # 2 SRL + 2 RL
+    (4, ['loss_diversity', 'loss_qfix', 'loss_rl', 'loss_slowness'])
     """
 
     def __init__(

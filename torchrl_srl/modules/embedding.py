@@ -79,6 +79,11 @@ class MultimodalEncoder(TensorDictModuleBase):
         embedding_dim: size of the shared embedding (30 in the paper).
         obs_keys: optional mapping modality -> tensordict key (defaults to the modality name).
         out_key: where the embedding is written.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> encoder = MultimodalEncoder(("track", "car"))
+    >>> encoder(random_transitions(4, ("track", "car")))["embedding"].shape
+    torch.Size([4, 30])
     """
 
     def __init__(
@@ -150,6 +155,12 @@ class TransitionEncoder(TensorDictModuleBase):
     Root and next observations are concatenated along the first batch dimension, embedded once,
     and split again. Gradients flow into the encoder from both halves; losses that must not
     send gradient through the next embedding detach it themselves.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> encoder = MultimodalEncoder(("track", "car"))
+    >>> batch = TransitionEncoder(encoder)(random_transitions(4, ("track", "car")))
+    >>> batch["embedding"].shape, batch["next", "embedding"].shape
+    (torch.Size([4, 30]), torch.Size([4, 30]))
     """
 
     def __init__(self, encoder: MultimodalEncoder) -> None:
@@ -204,6 +215,17 @@ class ReuseEmbedding(TensorDictModuleBase):
       under ``torch.compile`` (re-encodes instead);
     - anything else (target networks, clones): re-encoded from the observations, so a target
       network never reads an embedding made by the online encoder.
+
+    >>> import torch
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> encoder = MultimodalEncoder(("track", "car"))
+    >>> stage = ReuseEmbedding(encoder)
+    >>> batch = encoder(random_transitions(4, ("track", "car")))
+    >>> written = batch["embedding"]
+    >>> with reusing_embeddings():
+    ...     reused = stage(batch.copy())["embedding"]
+    >>> reused is written, stage(batch.copy())["embedding"] is written  # outside: re-encoded
+    (True, False)
     """
 
     def __init__(self, encoder: MultimodalEncoder) -> None:

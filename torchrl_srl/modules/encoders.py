@@ -43,6 +43,10 @@ class PixelEncoder(nn.Sequential):
     No final fully connected layer of the DQN stack (appendix); the single linear layer to the
     embedding follows the flattened 64x4x4 feature map. (The encoders subclass ``nn.Sequential``
     rather than holding one: a flatter module tree makes TorchRL's parameter swapping cheaper.)
+
+    >>> import torch
+    >>> PixelEncoder()(torch.zeros(2, 3, 64, 64, dtype=torch.uint8)).shape
+    torch.Size([2, 30])
     """
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
@@ -65,7 +69,12 @@ class PixelEncoder(nn.Sequential):
 
 
 class TrackEncoder(nn.Sequential):
-    """o^T (19 range finders, metres) -> 30: FC 50 - ReLU - FC 25 - ReLU - linear."""
+    """o^T (19 range finders, metres) -> 30: FC 50 - ReLU - FC 25 - ReLU - linear.
+
+    >>> import torch
+    >>> TrackEncoder()(torch.full((2, 19), 200.0)).shape
+    torch.Size([2, 30])
+    """
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
         super().__init__(
@@ -81,7 +90,12 @@ class TrackEncoder(nn.Sequential):
 
 
 class CarEncoder(nn.Sequential):
-    """o^C (speed, 4 wheel spins) -> 30: FC 25 - ReLU - linear."""
+    """o^C (speed, 4 wheel spins) -> 30: FC 25 - ReLU - linear.
+
+    >>> import torch
+    >>> CarEncoder()(torch.zeros(2, 5)).shape
+    torch.Size([2, 30])
+    """
 
     def __init__(self, embedding_dim: int = EMBEDDING_DIM) -> None:
         super().__init__(nn.Linear(CAR_DIM, 25), nn.ReLU(), nn.Linear(25, embedding_dim))

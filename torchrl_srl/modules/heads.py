@@ -40,6 +40,11 @@ class AffineHead(nn.Linear):
         out_shape: output feature shape (an int or a tuple such as ``(3, 32, 32)``).
         one_hot_inputs: positions of discrete inputs. They may be integer indices of shape
             ``(*B,)`` or ``(*B, 1)`` (TorchRL ``Categorical``) or one-hot ``(*B, n)`` (``OneHot``).
+
+    >>> import torch
+    >>> head = AffineHead([30, 30], 6)  # e.g. inverse dynamics: [s_t; s_t+1] -> 6 logits
+    >>> head(torch.zeros(4, 30), torch.zeros(4, 30)).shape
+    torch.Size([4, 6])
     """
 
     def __init__(

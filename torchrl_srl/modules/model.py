@@ -129,6 +129,13 @@ def make_srl_model(
 
     ``reconstruct`` lists the auto-encoded modalities; by default the paper's (pixels, track)
     among those present. Each must be one of the present modalities that has a decoder target.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> model = make_srl_model(("track", "car"))
+    >>> sorted(model.decoders)  # only the range finders are auto-encoded without pixels
+    ['track']
+    >>> model.q_network(random_transitions(4, ("track", "car")))["action"].shape  # greedy
+    torch.Size([4])
     """
     modalities = validate_modalities(modalities)
     if reconstruct is None:

@@ -33,6 +33,14 @@ class AutoEncodingLoss(SRLLossBase):
         decoder: a TensorDict module ``embedding -> reconstruction`` (``SRLModel.decoders[m]``).
         modality: ``"pixels"`` or ``"track"``: sets the ``observation`` key and the target.
         target_transform: raw reading -> target; overrides the modality's default.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> model = make_srl_model(("track", "car"))
+    >>> batch = model.transition_encoder(random_transitions(8, ("track", "car")))
+    >>> loss = AutoEncodingLoss(model.decoders["track"], modality="track")(batch)
+    >>> loss["loss_autoencoding"].shape, loss["loss_autoencoding"].requires_grad
+    (torch.Size([]), True)
     """
 
     @dataclass

@@ -77,6 +77,19 @@ def calibrate_coefficients(
 
     Returns the chosen c_i (probe-only terms keep their current value) and, with ``apply``,
     writes them into ``loss``. ``printer`` receives one line per term (``None``: silent).
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> from torchrl_srl.objectives import SRLLoss, make_dqn_loss, make_srl_terms
+    >>> model = make_srl_model(("track", "car"))
+    >>> sim = SRLLoss(
+    ...     model.transition_encoder, make_srl_terms(model, ["slowness"]), rl_loss=make_dqn_loss(model)
+    ... )
+    >>> batches = [random_transitions(16, ("track", "car"), seed=s) for s in range(2)]
+    >>> coefs = calibrate_coefficients(sim, batches, printer=None)
+    >>> norms = embedding_gradient_norms(sim, batches)
+    >>> round(coefs["slowness"] * norms["slowness"] / norms["rl"], 6)  # now of the RL term's size
+    1.0
     """
     norms = embedding_gradient_norms(loss, batches)
     srl = {name: norm for name, norm in norms.items() if name != "rl"}

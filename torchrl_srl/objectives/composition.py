@@ -88,6 +88,17 @@ class SRLLoss(LossModule):
         rl_loss: e.g. :func:`make_dqn_loss`; its value network must reuse the precomputed
             embedding (``SRLModel.q_network`` does) for the RL term to read it.
         qfix: a :class:`QFixLoss`; qfix_coef: c_Qfix.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> from torchrl_srl.objectives import make_dqn_loss, make_srl_terms, sum_losses
+    >>> model = make_srl_model(("track", "car"))
+    >>> terms = make_srl_terms(model, ["slowness", "diversity"])
+    >>> sim = SRLLoss(model.transition_encoder, terms, srl_coef=0.5, rl_loss=make_dqn_loss(model))
+    >>> losses = sim(random_transitions(8, ("track", "car")))
+    >>> sorted(k for k in losses.keys() if k.startswith("loss"))
+    ['loss_diversity', 'loss_rl', 'loss_slowness']
+    >>> sum_losses(losses).backward()  # eq. (9); one optimiser over sim.parameters()
     """
 
     _schedulable_buffers = frozenset({"srl_coef", "qfix_coef"})

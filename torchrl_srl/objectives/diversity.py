@@ -30,6 +30,13 @@ class DiversityLoss(SRLLossBase):
     ``index`` is not read.
 
     Gradient: into the encoder through ``embedding`` (no head). ``probe=True``: none at all.
+
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> embedding = torch.tensor([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]])
+    >>> batch = TensorDict({"embedding": embedding, "index": torch.tensor([0, 1, 7])}, [3])
+    >>> DiversityLoss()(batch)["loss_diversity"]  # pairs (0, 7), (1, 7): exp(-0) and exp(-5)
+    tensor(0.5034)
     """
 
     @dataclass

@@ -92,6 +92,18 @@ class DoubleDQNLoss(DQNLoss):
     computes with them. Replacing leaves of ``value_network_params`` or
     ``target_value_network_params`` by hand (rather than writing into them) is not supported,
     as for TorchRL's target updaters, which also keep references to the leaves.
+
+    >>> from torchrl.objectives import HardUpdate
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> from torchrl_srl.objectives import make_dqn_loss
+    >>> model = make_srl_model(("track", "car"))
+    >>> dqn = make_dqn_loss(model)  # a DoubleDQNLoss with gamma 0.95
+    >>> target_updater = HardUpdate(dqn, value_network_update_interval=500)
+    >>> batch = random_transitions(8, ("track", "car"))
+    >>> loss = dqn(batch)["loss"]
+    >>> loss.requires_grad, batch["td_error"].shape  # td_error: for prioritised replay
+    (True, torch.Size([8, 1]))
     """
 
     def __init__(

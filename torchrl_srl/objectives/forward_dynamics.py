@@ -26,6 +26,14 @@ class ForwardDynamicsLoss(SRLLossBase):
     (which does not stop it), through the target ``next_embedding``. ``detach_target=True`` stops
     the gradient at the target (the encoder is then only moved through the prediction).
     ``probe=True``: head only.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> model = make_srl_model(("track", "car"))
+    >>> batch = model.transition_encoder(random_transitions(8, ("track", "car")))
+    >>> term = ForwardDynamicsLoss(model.forward_head, detach_target=True)
+    >>> term(batch)["loss_forward_dynamics"].shape
+    torch.Size([])
     """
 
     @dataclass

@@ -25,6 +25,14 @@ class InverseDynamicsLoss(SRLLossBase):
 
     Gradient: into the inverse-dynamics head and, through both embeddings, into the encoder.
     ``probe=True``: head only.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> model = make_srl_model(("track", "car"))
+    >>> batch = model.transition_encoder(random_transitions(8, ("track", "car")))
+    >>> loss = InverseDynamicsLoss(model.inverse_head)(batch)["loss_inverse_dynamics"]
+    >>> bool(loss > 0), loss.requires_grad
+    (True, True)
     """
 
     @dataclass

@@ -39,6 +39,16 @@ class QFixLoss(SRLLossBase):
 
     Gradient: into the Q head and, through ``embedding``, into the encoder; none into the
     snapshot.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model, reusing_embeddings
+    >>> model = make_srl_model(("track", "car"))
+    >>> qfix = QFixLoss(model.q_network)
+    >>> experiences = random_transitions(32, ("track", "car"))
+    >>> qfix.snapshot_(experiences)  # Q^i of the phase's experiences
+    >>> first = experiences[:16]
+    >>> qfix(first)["loss_qfix"]  # nothing has moved since the snapshot
+    tensor(0., grad_fn=<MeanBackward0>)
     """
 
     @dataclass

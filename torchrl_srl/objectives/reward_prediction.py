@@ -23,6 +23,15 @@ class RewardPredictionLoss(SRLLossBase):
 
     Gradient: into the reward head and, through both embeddings, into the encoder.
     ``probe=True``: head only.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> from torchrl_srl.modules import make_srl_model
+    >>> model = make_srl_model(("track", "car"))
+    >>> batch = model.transition_encoder(random_transitions(8, ("track", "car")))
+    >>> loss = RewardPredictionLoss(model.reward_head, probe=True)(batch)["loss_reward_prediction"]
+    >>> loss.backward()  # probe: the head learns, the encoder does not
+    >>> model.reward_head.module.weight.grad is not None, model.encoder.encoders["car"][0].weight.grad
+    (True, None)
     """
 
     @dataclass

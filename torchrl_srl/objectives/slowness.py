@@ -23,6 +23,14 @@ class SlownessLoss(SRLLossBase):
 
     Gradient: into the encoder through both embeddings (no head). ``probe=True``: none at all
     (a diagnostic).
+
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> batch = TensorDict(
+    ...     {"embedding": torch.zeros(4, 30), ("next", "embedding"): torch.ones(4, 30)}, [4]
+    ... )
+    >>> SlownessLoss()(batch)["loss_slowness"]  # ||1 - 0||^2 over 30 dimensions
+    tensor(30.)
     """
 
     @dataclass

@@ -81,6 +81,12 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     after the step. ``terminated``: wrong way (cos alpha < 0), stopped after the grace period, or
     lap complete (driven one lap length along the track since the episode began); ``truncated``:
     the step limit. Partial resets through ``"_reset"`` re-draw only the cars being reset.
+
+    >>> env = ProceduralRacingEnv("track1", batch_size=2, pixels=False)
+    >>> _ = env.set_seed(0)  # returns the next seed, as TorchRL envs do
+    >>> rollout = env.rollout(3, break_when_any_done=False)  # random actions
+    >>> rollout["next", "reward"].shape, rollout["track"].shape
+    (torch.Size([2, 3, 1]), torch.Size([2, 3, 19]))
     """
 
     # frame_skip is implemented here (each step integrates frame_skip robot periods of dynamics);
