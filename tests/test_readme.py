@@ -21,7 +21,17 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 _BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-_TOP_LEVEL = ("torchrl_srl/", "recipes/", "bench/", "docs/", "tests/", "scripts/", ".ci/")
+#: Where a token in backticks names a path of this repository.
+_TOP_LEVEL = (
+    "torchrl_srl/",
+    "recipes/",
+    "bench/",
+    "docs/",
+    "notebooks/",
+    "tests/",
+    "scripts/",
+    ".ci/",
+)
 
 
 def _blocks(language: str) -> list[str]:
