@@ -1,0 +1,293 @@
+"""Env steps per CPU-second of the whole training loop, per method, optionally against a git
+revision's loop in the same process.
+
+Each run is the library's own ``train()`` (the recipes' config: pixels+track+car on the stand-in,
+one car, 1 thread) with evaluation and checkpoints pushed past the end of the run. Its collector
+is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
+at a block boundary: after ``--warmup`` random steps, the replay warm-up (``buffer.min_size``),
+the coefficient calibration and one more untimed block, each run times ``--rounds`` blocks of at
+least ``--block`` env steps (chunks are whole episodes). With ``--base REV`` the same loop of
+that revision (``git archive``, its modules moved aside in ``sys.modules`` and put back for its
+turns) runs in a second thread, the two runs taking turns block by block (order swapped every
+round), so that both meet the same phases of a shared VM whose speed drifts within seconds.
+Only the run whose turn it is does any work, so the process's CPU time over a block is that
+run's.
+
+Prints per method and side the env steps per CPU-second (median over blocks, with the range),
+the share of that CPU time spent in ``Updater.run`` and the CPU seconds before the first timed
+block (set-up, warm-up, calibration and, with ``compile=true``, compilation); then the compute
+bound: the same update's forward, backward and Adam step alone as plain PyTorch at the same
+batch (``bench/update_cost.py``'s ``PlainImpl``), as env steps per CPU-second at the config's
+update-to-data ratio, and this checkout's loop as a share of it. With ``--base`` the last line
+is ``rl_speedup=X sim_speedup=Y alt_speedup=Z``: per method the median over rounds of this
+checkout's rate / the base's in the same round.
+
+Run: ``PYTHONPATH=. python bench/training_rate.py --base dc66774`` (``--help`` for options;
+``--set compile=true`` changes this checkout's config only).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import torch
+from ab import Revision
+from hydra import compose, initialize_config_dir
+
+METHODS = ("rl", "sim", "alt")
+#: Where ``train()`` lives: the current layout first, then the one before ``training/``.
+LOOP_MODULES = ("torchrl_srl.training.loop", "torchrl_srl.integration.training")
+CONFIG_DIR = "recipes/config"
+#: Far beyond any run of this bench: no evaluation, no checkpoint, no end by budget.
+NEVER = 10**9
+
+
+def loop_module_name(root: Path) -> str:
+    """The dotted name of the module holding ``train()`` in the checkout at ``root``."""
+    for name in LOOP_MODULES:
+        if (root / (name.replace(".", "/") + ".py")).exists():
+            return name
+    raise SystemExit(f"no training loop at {root}: looked for {LOOP_MODULES}")
+
+
+def run_config(root: Path, method: str, args: argparse.Namespace, extra: list[str]):
+    """The recipe config of ``method`` as of the checkout at ``root``, set up for timing."""
+    overrides = [
+        f"total_steps={NEVER}",
+        f"eval.interval_steps={NEVER}",
+        f"checkpoint.interval_steps={NEVER}",
+        "checkpoint.include_replay_buffer=false",
+        "logger.progress_bar=false",
+        f"collector.init_random_steps={args.warmup}",
+        f"threads={args.threads}",
+        *extra,
+    ]
+    with initialize_config_dir(str((root / CONFIG_DIR).resolve()), version_base="1.3"):
+        return compose(config_name=f"{method}_torcs", overrides=overrides)
+
+
+class Pacer:
+    """Counts one run's env steps and hands the turn back at block boundaries.
+
+    The run's thread calls :meth:`chunk_done` each time its loop asks for the next chunk (the
+    previous chunk's updates are done); the scheduler calls :meth:`turn` to let it run one block.
+    """
+
+    def __init__(self, first_block_at: int, block: int, blocks: int) -> None:
+        self.block, self.blocks = block, blocks
+        self.steps = 0
+        self.target = first_block_at
+        self.timed = -1  # blocks timed so far; -1 during the warm-up
+        self.records: list[tuple[int, float, float]] = []  # (steps, cpu s, update cpu s)
+        self.update_s = 0.0
+        self.warmup_s = 0.0
+        self.error: BaseException | None = None
+        self._go, self._done = threading.Event(), threading.Event()
+        self._start = (0, 0.0, 0.0)
+
+    def chunk_done(self, steps: int) -> bool:
+        """Counts a chunk; at a block boundary waits for the next turn. False: stop the run."""
+        self.steps += steps
+        if self.steps < self.target:
+            return True
+        now = time.process_time()
+        if self.timed < 0:
+            self.warmup_s = now - self._start[1]
+        else:
+            steps0, cpu0, update0 = self._start
+            self.records.append((self.steps - steps0, now - cpu0, self.update_s - update0))
+        self.timed += 1
+        self._done.set()
+        if self.timed == self.blocks:
+            return False
+        self._go.wait()
+        self._go.clear()
+        self.target = self.steps + self.block
+        self._start = (self.steps, time.process_time(), self.update_s)
+        return True
+
+    def run(self, train, cfg, run_dir: str) -> None:
+        """The thread's body: one training run, its errors kept for the scheduler."""
+        self._start = (0, time.process_time(), 0.0)
+        try:
+            train(cfg, run_dir)
+            if self.timed < self.blocks:
+                raise RuntimeError(f"the run ended after {self.steps} env steps, before its blocks")
+        except BaseException as err:  # re-raised by the scheduler
+            self.error = err
+            self._done.set()
+
+    def turn(self, thread: threading.Thread) -> None:
+        """Let the run go on for one block (the first call: start it) and wait for its end."""
+        if thread.ident is None:
+            thread.start()
+        else:
+            self._go.set()
+        self._done.wait()
+        self._done.clear()
+        if self.error is None and self.timed == self.blocks:
+            thread.join()  # the run winds down (model.pt, shutdown) in its own turn
+        if self.error is not None:
+            raise RuntimeError("a training run failed") from self.error
+
+
+def paced(collector: type, updater: type, pacer: Pacer) -> dict[str, type]:
+    """Subclasses of a loop's Collector (pauses at block boundaries) and Updater (times
+    ``run``), to be set as the loop module's attributes for one run."""
+
+    class PacedCollector(collector):
+        def __iter__(self):
+            for batch in super().__iter__():
+                yield batch
+                if not pacer.chunk_done(batch.numel()):
+                    return
+
+    class TimedUpdater(updater):
+        def run(self, *args, **kwargs):
+            start = time.process_time()
+            try:
+                return super().run(*args, **kwargs)
+            finally:
+                pacer.update_s += time.process_time() - start
+
+    return {"Collector": PacedCollector, "Updater": TimedUpdater}
+
+
+class Side:
+    """One checkout's training loop: its ``train`` module, config root and (for a base) the
+    :class:`Revision` whose modules must be active while it runs."""
+
+    def __init__(self, label: str, root: Path, revision: Revision | None = None) -> None:
+        self.label, self.root, self.revision = label, root, revision
+        name = loop_module_name(root)
+        self.loop = revision.load([name])[name] if revision else importlib.import_module(name)
+
+    def active(self):
+        return self.revision.active() if self.revision else contextlib.nullcontext()
+
+
+def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str, Pacer]:
+    """Both sides' runs of ``method``, interleaved block by block."""
+    pacers, threads, saved = {}, {}, {}
+    for side in sides:
+        extra = args.set if side.label == "this" else []
+        cfg = run_config(side.root, method, args, extra)
+        first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
+        pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
+        saved[side.label] = {name: getattr(side.loop, name) for name in ("Collector", "Updater")}
+        # train() looks both names up as it builds the run, in the run's first turn.
+        for name, wrapper in paced(*saved[side.label].values(), pacer).items():
+            setattr(side.loop, name, wrapper)
+        run_dir = str(folder / f"{method}-{side.label}")
+        threads[side.label] = threading.Thread(
+            target=pacer.run, args=(side.loop.train, cfg, run_dir), daemon=True
+        )
+    try:
+        for round_ in range(-1, args.rounds):  # round -1: each run's set-up and warm-up
+            for side in sides if round_ % 2 else sides[::-1]:
+                with side.active():
+                    pacers[side.label].turn(threads[side.label])
+    finally:
+        for side in sides:
+            for name, value in saved[side.label].items():
+                setattr(side.loop, name, value)
+    return pacers
+
+
+def plain_update_s(method: str, repeats: int = 7, per_repeat: int = 10) -> float:
+    """CPU seconds of one update of ``method`` as plain PyTorch (median over repeats)."""
+    from update_cost import BATCH, PlainImpl, make_batch, run_updates
+
+    from torchrl_srl.modules import make_srl_model
+
+    torch.manual_seed(0)
+    impl = PlainImpl(make_srl_model(), method, compile_loss=False)
+    batch = impl.prepare(make_batch(BATCH))
+    run_updates(impl, batch, per_repeat, time.process_time)
+    return statistics.median(
+        run_updates(impl, batch, per_repeat, time.process_time) for _ in range(repeats)
+    )
+
+
+def rates(pacer: Pacer) -> list[float]:
+    return [steps / cpu_s for steps, cpu_s, _ in pacer.records]
+
+
+def summary(method: str, side: str, pacer: Pacer) -> str:
+    per_block = rates(pacer)
+    steps = sum(r[0] for r in pacer.records)
+    update_share = sum(r[2] for r in pacer.records) / sum(r[1] for r in pacer.records)
+    return (
+        f"{method:>4} {side:>5}: {statistics.median(per_block):6.1f} env steps/CPU-s "
+        f"[{min(per_block):.1f}-{max(per_block):.1f}] over {len(per_block)} blocks, {steps} steps; "
+        f"updates {100 * update_share:.0f}% of the loop; {pacer.warmup_s:.1f} CPU-s before"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--base", help="git revision whose training loop runs alongside")
+    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    parser.add_argument("--rounds", type=int, default=5, help="timed blocks per run")
+    parser.add_argument("--block", type=int, default=100, help="env steps per block (at least)")
+    parser.add_argument("--warmup", type=int, default=300, help="random env steps at the start")
+    parser.add_argument("--threads", type=int, default=1, help="the config's threads")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="this side's config"
+    )
+    args = parser.parse_args()
+    for name in ("rounds", "block", "warmup", "threads"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    # train() sets its own thread's count; this one times the plain-PyTorch bound.
+    torch.set_num_threads(args.threads)
+    here = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory(prefix="training_rate_") as folder:
+        folder = Path(folder)
+        sides = []
+        if args.base:
+            revision = Revision(args.base, folder / "base", [CONFIG_DIR])
+            sides.append(Side("base", revision.folder, revision))
+        sides.append(Side("this", here))
+        print(
+            f"train() of {' and '.join(s.label for s in sides)}; pixels+track+car, stand-in, one "
+            f"car, {args.threads} thread(s), {args.rounds} blocks of >= {args.block} env steps "
+            f"after {args.warmup} random steps; CPU time; config changes of this side: {args.set}"
+        )
+        speedups = {}
+        for method in args.methods:
+            pacers = time_method(method, sides, args, folder)
+            for side in sides:
+                print(summary(method, side.label, pacers[side.label]), flush=True)
+            cfg = run_config(here, method, args, args.set)
+            updates_per_step = cfg.buffer.sample_reuse / cfg.buffer.batch_size
+            bound = 1 / (plain_update_s(method) * updates_per_step)
+            this = statistics.median(rates(pacers["this"]))
+            print(
+                f"{method:>4} bound: {bound:6.1f} env steps/CPU-s with plain-PyTorch updates "
+                f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%"
+            )
+            if args.base:
+                ratios = [
+                    t / b for t, b in zip(rates(pacers["this"]), rates(pacers["base"]), strict=True)
+                ]
+                speedups[method] = statistics.median(ratios)
+                print(
+                    f"{method:>4} this/base: {speedups[method]:.3f} "
+                    f"[{min(ratios):.3f}-{max(ratios):.3f}]",
+                    flush=True,
+                )
+    if speedups:
+        print(" ".join(f"{m}_speedup={s:.3f}" for m, s in speedups.items()))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
