@@ -6,6 +6,9 @@ device: cpu
 # (replay indexing, MLPs stall ~8 ms with 2) while 2 threads speed up the pixel conv; measured
 # by bench/update_cost.py. A config value, never a hidden global.
 threads: 1
+# torch.compile each loss of the update (same maths; the compile time is logged). Off: on the
+# 2-core CPU VM it made an rl update ~1.5x slower (bench/update_cost.py --compile both).
+compile: false
 run_dir: null            # null: Hydra's output directory (runs/<recipe>/<date>/<time>)
 resume: null             # a run directory: continue that run from its latest checkpoint
 

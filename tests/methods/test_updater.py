@@ -74,6 +74,8 @@ def test_unknown_method_and_bad_settings_are_named():
         Updater(model, "rl", target_update_interval=0)
     with pytest.raises(ValueError, match="needs at least one SRL term"):
         Updater(model, "sim")
+    with pytest.raises(ValueError, match="compile must be true or false, got 'yes'"):
+        Updater(model, "rl", compile="yes")
 
 
 def test_losses_learn_from_scaled_rewards_while_replay_keeps_eq_12(replay):
@@ -86,3 +88,17 @@ def test_losses_learn_from_scaled_rewards_while_replay_keeps_eq_12(replay):
     torch.testing.assert_close(replay[:]["next", "reward"], stored)  # storage untouched
     with pytest.raises(ValueError, match="reward_scale"):
         Updater(make_srl_model(MODALITIES), "rl", reward_scale=0.0)
+
+
+@pytest.mark.slow
+def test_compiled_updates_compute_what_eager_ones_do(replay):
+    params = {}
+    for compile_ in (False, True):
+        torch.manual_seed(0)
+        updater = Updater(make_srl_model(MODALITIES), "sim", terms=TERMS, compile=compile_)
+        torch.manual_seed(1)  # the same replay draws
+        updater.run(replay, 3, 16)
+        params[compile_] = updater.model.state_dict()
+    assert updater.compile_s > 0
+    for name, value in params[False].items():
+        torch.testing.assert_close(params[True][name], value, rtol=1e-4, atol=1e-5, msg=name)

@@ -14,11 +14,18 @@ Every method runs ``num_updates`` batch updates when :meth:`Updater.run` is call
 that many SRL updates and as many RL updates); :class:`~torchrl_srl.methods.UpdateSchedule`
 decides how many. The target network is hard-updated every ``target_update_interval`` RL
 updates (the paper only says "periodically").
+
+Speed without other maths: Adam runs on all parameters at once (``foreach``: bitwise the
+per-tensor loop's update, ~0.6 ms less per step on CPU, where it is not the default), and with
+``compile=True`` each loss is ``torch.compile`` d on first use (the time it took is logged and
+kept in :attr:`Updater.compile_s`); bench/training_rate.py measures both.
 """
 
 from __future__ import annotations
 
 import copy
+import logging
+import time
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -38,6 +45,8 @@ from torchrl_srl.objectives import (
 )
 from torchrl_srl.objectives.calibration import embedding_gradient_norm
 
+log = logging.getLogger(__name__)
+
 
 class Updater:
     """Owns the losses, the one Adam optimiser and the target updater of an agent.
@@ -55,6 +64,7 @@ class Updater:
             learns, §V "SR fixed").
         reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample` applies
             it); what the replay buffer stores, and every logged reward, stays unscaled.
+        compile: ``torch.compile`` each loss on its first use (same maths).
 
     >>> from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
     >>> from torchrl_srl.envs.specs import random_transitions
@@ -85,6 +95,7 @@ class Updater:
         alt_phase_updates: int = 256,
         trainable: str = "all",
         reward_scale: float = 1.0,
+        compile: bool = False,
     ) -> None:
         if METHODS.get(method).needs_srl_terms and not terms:
             raise ValueError(f"method {method!r} needs at least one SRL term, got terms={terms!r}")
@@ -98,6 +109,8 @@ class Updater:
                 raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
         if not reward_scale > 0:
             raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
+        if not isinstance(compile, bool):
+            raise ValueError(f"compile must be true or false, got {compile!r}")
         if qfix_coef < 0 or srl_coef < 0:
             raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
         self.model = model
@@ -116,6 +129,7 @@ class Updater:
             alt_phase_updates=alt_phase_updates,
             trainable=trainable,
             reward_scale=reward_scale,
+            compile=compile,
         )
         self.reward_scale = float(reward_scale)
         self.alt_phase_updates = alt_phase_updates
@@ -154,8 +168,11 @@ class Updater:
             for p in unique_parameters(self.sim_loss, self.srl_phase_loss, self.rl_loss)
             if p.requires_grad
         ]
-        self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas)
+        self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas, foreach=True)
         self.num_updates = 0  # gradient steps taken, all phases
+        self.compile = compile
+        self.compile_s = 0.0  # seconds spent compiling (first calls of the compiled losses)
+        self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
 
     # -- state ------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -206,9 +223,23 @@ class Updater:
             batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
         return batch
 
+    def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
+        if not self.compile:
+            return loss_module(batch)
+        compiled = self._compiled.get(id(loss_module))
+        if compiled is not None:
+            return compiled(batch)
+        compiled = self._compiled[id(loss_module)] = torch.compile(loss_module)
+        start = time.perf_counter()
+        losses = compiled(batch)
+        elapsed = time.perf_counter() - start
+        self.compile_s += elapsed
+        log.info("compiled %s in %.1f s", type(loss_module).__name__, elapsed)
+        return losses
+
     def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
         """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries."""
-        losses = loss_module(batch)
+        losses = self._losses(loss_module, batch)
         total = sum_losses(losses)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()

@@ -14,6 +14,11 @@ from torchrl_srl.envs.constants import EMBEDDING_KEY
 from torchrl_srl.modules.heads import ACTION_VALUE_KEY
 from torchrl_srl.objectives.common import SRLLossBase
 
+#: Experiences per Q-network call of :meth:`QFixLoss.snapshot_`: a phase pre-draws up to
+#: thousands, and one call on all of them is ~1.6x slower per experience on CPU (its
+#: activations outgrow the caches); the values are the same (each row is computed alone).
+SNAPSHOT_CHUNK = 256
+
 
 class QFixLoss(SRLLossBase):
     """Keep the Q-values of pre-drawn experiences close to their values at the start of an SRL
@@ -96,7 +101,10 @@ class QFixLoss(SRLLossBase):
                 f"{tuple(experiences.batch_size)}"
             )
         fresh = experiences.exclude(self.tensor_keys.embedding)
-        self.q_snapshot = self.q_network(fresh).get(self.tensor_keys.action_value).clone()
+        key = self.tensor_keys.action_value
+        self.q_snapshot = torch.cat(
+            [self.q_network(chunk).get(key) for chunk in fresh.split(SNAPSHOT_CHUNK)]
+        )
         experiences.set(
             self.tensor_keys.snapshot_index,
             torch.arange(experiences.shape[0], device=self.q_snapshot.device),

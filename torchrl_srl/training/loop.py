@@ -189,6 +189,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         trainable="q_head" if cfg.init.fixed_representation else "all",
         # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
         reward_scale=cfg.rl.reward_scale,
+        compile=cfg.compile,
     )
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(

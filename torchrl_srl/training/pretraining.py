@@ -90,6 +90,7 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         betas=tuple(cfg.optim.betas),
         target_update_interval=cfg.rl.target_update_interval,
         reward_scale=cfg.rl.reward_scale,
+        compile=cfg.compile,
     )
     num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
         len(dataset)

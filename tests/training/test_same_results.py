@@ -1,0 +1,48 @@
+"""The training loop's speed-ups (Adam over all parameters at once, the Q-fix snapshot in
+chunks) change no result: a fixed-seed ``alt`` run with them and one with each undone give
+the same episode and evaluation records and bitwise the same final parameters."""
+
+import json
+
+import torch
+
+from torchrl_srl.objectives import qfix
+from torchrl_srl.training.loop import train
+
+#: A short pixel run with enough updates (34 of each phase) for both speed-ups to act.
+SHORT_RUN = ("total_steps=200", "buffer.sample_reuse=4", "env.max_episode_steps=60")
+
+
+def _records(run_dir) -> list[list[dict]]:
+    records = [
+        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
+        for name in ("episodes.jsonl", "eval.jsonl")
+    ]
+    for record in (*records[0], *records[1]):
+        record.pop("run")  # the run directory
+    return records
+
+
+def _without_speedups(monkeypatch) -> None:
+    adam = torch.optim.Adam
+    monkeypatch.setattr(
+        torch.optim, "Adam", lambda params, foreach=None, **kw: adam(params, foreach=False, **kw)
+    )
+    monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
+
+
+def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(
+    smoke_config, tmp_path, monkeypatch
+):
+    cfg = smoke_config("alt_torcs", *SHORT_RUN)
+    with monkeypatch.context() as patch:
+        patch.setattr(qfix, "SNAPSHOT_CHUNK", 7)  # several chunks and a ragged last one
+        train(cfg, run_dir=tmp_path / "fast")
+    with monkeypatch.context() as patch:
+        _without_speedups(patch)
+        train(cfg, run_dir=tmp_path / "plain")
+    assert _records(tmp_path / "fast") == _records(tmp_path / "plain")
+    fast = torch.load(tmp_path / "fast" / "model.pt")
+    plain = torch.load(tmp_path / "plain" / "model.pt")
+    assert fast.keys() == plain.keys()
+    assert all(torch.equal(fast[name], plain[name]) for name in plain)
