@@ -91,8 +91,12 @@ class Evaluator:
                 "evaluate longer"
             )
         self.model = copy.deepcopy(model)
-        self.policy = make_exploration_policy(self.model.q_network, model.action_spec, epsilon)
         self.envs = {track: make_env(track) for track in tracks}
+        # The model's action spec is a CPU spec: moved to the envs' device, so that
+        # epsilon-greedy draws its random actions where the greedy ones are computed.
+        device = next(iter(self.envs.values())).device if self.envs else None
+        action_spec = model.action_spec.to(device) if device is not None else model.action_spec
+        self.policy = make_exploration_policy(self.model.q_network, action_spec, epsilon)
         self.steps = steps
         self.training_sample = training_sample
 

@@ -239,6 +239,9 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         # standing still earns exactly 0, so Q-learning would get no signal to drive at all.
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         auto_register_policy_transforms=False,
+        # Env, policy and chunks on the run's device: the collector then acts with the model
+        # itself rather than a copy of it cast to another device, which the updates would miss.
+        device=cfg.device,
     )
     progress = tqdm(
         total=cfg.total_steps,
