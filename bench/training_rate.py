@@ -190,11 +190,16 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         threads[side.label] = threading.Thread(
             target=pacer.run, args=(side.loop.train, cfg, run_dir), daemon=True
         )
+    # Each run draws from torch's global generator as if it ran alone (its state is swapped at
+    # every turn), so that two runs of the same maths collect the same episodes.
+    generators = {side.label: torch.get_rng_state() for side in sides}
     try:
         for round_ in range(-1, args.rounds):  # round -1: each run's set-up and warm-up
             for side in sides if round_ % 2 else sides[::-1]:
+                torch.set_rng_state(generators[side.label])
                 with side.active():
                     pacers[side.label].turn(threads[side.label])
+                generators[side.label] = torch.get_rng_state()
     finally:
         for side in sides:
             for name, value in saved[side.label].items():
