@@ -36,7 +36,9 @@ def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(
 ):
     cfg = smoke_config("alt_torcs", *SHORT_RUN)
     with monkeypatch.context() as patch:
-        patch.setattr(qfix, "SNAPSHOT_CHUNK", 7)  # several chunks and a ragged last one
+        # Several chunks and a shorter last one, multiples of the batch size (16) as the
+        # default's are: oneDNN/BLAS round a row alike in such batches, but not in any batch.
+        patch.setattr(qfix, "SNAPSHOT_CHUNK", 64)
         train(cfg, run_dir=tmp_path / "fast")
     with monkeypatch.context() as patch:
         _without_speedups(patch)

@@ -16,7 +16,9 @@ from torchrl_srl.objectives.common import SRLLossBase
 
 #: Experiences per Q-network call of :meth:`QFixLoss.snapshot_`: a phase pre-draws up to
 #: thousands, and one call on all of them is ~1.6x slower per experience on CPU (its
-#: activations outgrow the caches); the values are the same (each row is computed alone).
+#: activations outgrow the caches). A phase holds a multiple of the batch size (16), so every
+#: chunk does too; in such batches the CPU kernels gave bitwise the one call's values (not in
+#: any batch size: rows of a batch of 7 or 1 differed by ~1e-7).
 SNAPSHOT_CHUNK = 256
 
 
