@@ -7,4 +7,5 @@ defaults:
 method: alt
 hydra:
   run:
-    dir: runs/alt_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    # The run directory itself, so that Hydra leaves no second directory (recipe.py).
+    dir: ${first_set:${resume},${run_dir},runs/alt_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}}

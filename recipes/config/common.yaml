@@ -79,6 +79,7 @@ eval:
 
 checkpoint:
   interval_steps: 10000
+  interval_minutes: 10   # ours: also this often by wall-clock time, so a kill loses little work
   include_replay_buffer: true
 
 logger:

@@ -13,4 +13,5 @@ pretrain:
   sample_reuse: 16         # appendix K, applied to the fixed dataset
 hydra:
   run:
-    dir: runs/pretrain_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    # The run directory itself, so that Hydra leaves no second directory (recipe.py).
+    dir: ${first_set:${resume},${run_dir},runs/pretrain_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}}

@@ -7,4 +7,5 @@ defaults:
 method: rl
 hydra:
   run:
-    dir: runs/rl_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    # The run directory itself, so that Hydra leaves no second directory (recipe.py).
+    dir: ${first_set:${resume},${run_dir},runs/rl_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}}

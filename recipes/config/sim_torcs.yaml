@@ -7,4 +7,5 @@ defaults:
 method: sim
 hydra:
   run:
-    dir: runs/sim_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    # The run directory itself, so that Hydra leaves no second directory (recipe.py).
+    dir: ${first_set:${resume},${run_dir},runs/sim_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}}

@@ -1,3 +1,4 @@
+import json
 import os
 import signal
 import subprocess
@@ -5,67 +6,176 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import torch
 from omegaconf import OmegaConf
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+from tests.training.conftest import load_config
+from torchrl_srl.training.resume import check_resumable, resumed_config, trim_records
 
 ROOT = Path(__file__).resolve().parents[2]
 OVERRIDES = [
     "budget=smoke",
     "logger.progress_bar=false",
     "env.modalities=[track,car]",
-    "total_steps=1500",
     "checkpoint.interval_steps=300",
 ]
+TOTAL_STEPS = 1500
 
 
-def _run(*args: str, **kwargs) -> subprocess.Popen:
+def _run(*args: str, cwd: Path) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(
         [sys.executable, str(ROOT / "recipes" / "rl_torcs.py"), *args],
         env=env,
+        cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
-        **kwargs,
     )
 
 
+def _checkpoint(run_dir: Path) -> Path:
+    return run_dir / "checkpoints" / (run_dir / "checkpoints" / "latest").read_text().strip()
+
+
 def _final_state(run_dir: Path):
-    latest = (run_dir / "checkpoints" / "latest").read_text().strip()
-    return torch.load(run_dir / "checkpoints" / latest / "state.pt", weights_only=False)
+    return torch.load(_checkpoint(run_dir) / "state.pt", weights_only=False)
 
 
 def _replay_actions(run_dir: Path) -> torch.Tensor:
     capacity = OmegaConf.load(run_dir / "config.yaml").buffer.capacity
-    latest = (run_dir / "checkpoints" / "latest").read_text().strip()
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity))
-    buffer.loads(run_dir / "checkpoints" / latest / "replay_buffer")
+    buffer.loads(_checkpoint(run_dir) / "replay_buffer")
     return buffer.storage[: len(buffer)]["action"]
 
 
-def test_a_run_killed_with_sigkill_resumes_to_the_same_counters_and_keeps_its_replay(tmp_path):
-    reference_dir, killed_dir = tmp_path / "reference", tmp_path / "killed"
-    reference = _run(*OVERRIDES, f"run_dir={reference_dir}")
+def _records(run_dir: Path, name: str) -> list[dict]:
+    """The records without their run directory; a last line still being written is left out."""
+    records = []
+    for line in (run_dir / name).read_text().splitlines(keepends=True):
+        if line.endswith("\n"):
+            records.append({k: v for k, v in json.loads(line).items() if k != "run"})
+    return records
 
-    victim = _run(*OVERRIDES, f"run_dir={killed_dir}")
+
+def _tensorboard_steps(run_dir: Path, tag: str) -> list[int]:
+    events = EventAccumulator(str(run_dir / "tb"))  # honours purge_step, as TensorBoard does
+    events.Reload()
+    return [event.step for event in events.Scalars(tag)]
+
+
+@pytest.mark.slow
+def test_a_run_killed_after_a_checkpoint_resumes_from_it_recording_each_episode_once(tmp_path):
+    reference_dir, killed_dir = tmp_path / "reference", tmp_path / "killed"
+    reference = _run(
+        *OVERRIDES, f"total_steps={TOTAL_STEPS}", f"run_dir={reference_dir}", cwd=tmp_path
+    )
+
+    # A shorter budget, extended on resume.
+    victim = _run(*OVERRIDES, "total_steps=1200", f"run_dir={killed_dir}", cwd=tmp_path)
     deadline = time.monotonic() + 120
-    while not (killed_dir / "checkpoints" / "latest").exists():
+    # Killed once it has recorded an episode after its first checkpoint: those must not count.
+    while True:
         assert victim.poll() is None, victim.stdout.read()
-        assert time.monotonic() < deadline, "no checkpoint within 120 s"
-        time.sleep(0.05)
+        assert time.monotonic() < deadline, "no episode after a checkpoint within 120 s"
+        if (killed_dir / "checkpoints" / "latest").exists():
+            checkpoint_step = _final_state(killed_dir)["counters"]["env_steps"]
+            if _records(killed_dir, "episodes.jsonl")[-1]["env_steps"] > checkpoint_step:
+                break
+        time.sleep(0.02)
     victim.send_signal(signal.SIGKILL)
     victim.wait()
     saved_actions = _replay_actions(killed_dir)
-    killed_at = _final_state(killed_dir)["counters"]["env_steps"]
-    assert 0 < killed_at < 1500
+    before_kill = _records(killed_dir, "episodes.jsonl")
+    assert 0 < checkpoint_step < TOTAL_STEPS
 
-    resumed = _run(f"resume={killed_dir}")
-    assert resumed.wait(timeout=300) == 0, resumed.stdout.read()
+    resumed = _run(f"resume={killed_dir}", f"total_steps={TOTAL_STEPS}", cwd=tmp_path)
+    output = resumed.communicate(timeout=300)[0]
+    assert resumed.returncode == 0, output
+    assert f"resumed at {checkpoint_step} env steps" in output
     assert reference.wait(timeout=300) == 0, reference.stdout.read()
 
     final, expected = _final_state(killed_dir), _final_state(reference_dir)
-    assert final["counters"]["env_steps"] == expected["counters"]["env_steps"] == 1500
+    assert final["counters"]["env_steps"] == expected["counters"]["env_steps"] == TOTAL_STEPS
     assert final["updater"]["num_updates"] == expected["updater"]["num_updates"]
     # The transitions collected before the kill are still the first ones in the replay.
     assert torch.equal(_replay_actions(killed_dir)[: len(saved_actions)], saved_actions)
+
+    episodes = _records(killed_dir, "episodes.jsonl")
+    assert [e["episode"] for e in episodes] == list(range(len(episodes)))
+    # Up to the checkpoint the records are the uninterrupted run's; the episodes the killed
+    # process recorded after it were dropped, not kept beside their repetition.
+    kept = [e for e in before_kill if e["env_steps"] <= checkpoint_step]
+    assert episodes[: len(kept)] == _records(reference_dir, "episodes.jsonl")[: len(kept)]
+    assert episodes[len(kept)]["env_steps"] > checkpoint_step
+    steps = [e["env_steps"] for e in episodes]
+    assert steps == sorted(set(steps)) and steps[-1] <= TOTAL_STEPS
+    eval_steps = [e["env_steps"] for e in _records(killed_dir, "eval.jsonl")]
+    assert eval_steps == sorted(eval_steps) and eval_steps[-1] == TOTAL_STEPS
+    tb_steps = _tensorboard_steps(killed_dir, "train/episode_mean_reward")
+    assert tb_steps == steps
+    assert (killed_dir / "model.pt").exists()
+    assert OmegaConf.load(killed_dir / "config.yaml").total_steps == TOTAL_STEPS
+    # Hydra's files went into the run directories, not a directory of their own.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["killed", "reference"]
+
+
+def _saved_run(tmp_path: Path, *overrides: str) -> Path:
+    cfg = load_config("rl_torcs", "budget=smoke", *overrides)
+    OmegaConf.save(cfg, tmp_path / "config.yaml", resolve=True)
+    return tmp_path
+
+
+def test_resume_keeps_the_saved_config_and_applies_the_overrides_it_allows(tmp_path):
+    run_dir = _saved_run(tmp_path, "rl.gamma=0.9")
+    overrides = [f"resume={run_dir}", "total_steps=5000", "logger.progress_bar=false"]
+    cfg = resumed_config(load_config("rl_torcs", *overrides), overrides)
+    assert (cfg.rl.gamma, cfg.total_steps, cfg.logger.progress_bar) == (0.9, 5000, False)
+    assert cfg.buffer.min_size == 64  # budget=smoke's, kept although not repeated
+    check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["rl.gamma=0.5"], "resume cannot change rl.gamma: the run has 0.95, got 0.5"),
+        (["budget=full"], "resume cannot change buffer.capacity: the run has 2000, got 20000"),
+        (["+extra=1"], "resume cannot change extra: the run has no such key, got 1"),
+        (["~rl.gamma"], "resume cannot delete rl.gamma"),
+    ],
+)
+def test_resume_refuses_a_change_to_the_experiment_naming_key_and_values(
+    tmp_path, overrides, message
+):
+    run_dir = _saved_run(tmp_path)
+    overrides = [f"resume={run_dir}", *overrides]
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")) as error:
+        cfg = resumed_config(load_config("rl_torcs", *overrides), overrides, ["budget"])
+        check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+    assert message in str(error.value)
+
+
+def test_resume_accepts_the_original_command_repeated(tmp_path):
+    run_dir = _saved_run(tmp_path, "env.modalities=[track,car]")
+    overrides = ["budget=smoke", "env.modalities=[track,car]", f"resume={run_dir}"]
+    cfg = resumed_config(load_config("rl_torcs", *overrides), overrides, ["budget"])
+    check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+    assert list(cfg.env.modalities) == ["track", "car"]
+
+
+def test_resume_refuses_a_run_dir_other_than_the_resumed_one(tmp_path):
+    run_dir = _saved_run(tmp_path)
+    overrides = [f"resume={run_dir}", f"run_dir={tmp_path / 'elsewhere'}"]
+    cfg = resumed_config(load_config("rl_torcs", *overrides), overrides)
+    with pytest.raises(ValueError, match="differs from resume"):
+        check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+
+
+def test_trimming_drops_records_after_the_checkpoint_and_a_half_written_line(tmp_path):
+    lines = [json.dumps({"env_steps": s, "episode": i}) for i, s in enumerate([100, 300, 301])]
+    (tmp_path / "episodes.jsonl").write_text("\n".join(lines) + '\n{"env_st')
+    trim_records(tmp_path, 300)
+    assert (tmp_path / "episodes.jsonl").read_text() == "\n".join(lines[:2]) + "\n"

@@ -81,7 +81,7 @@ class Checkpointer:
         _fsync_dir(partial)
         shutil.rmtree(final, ignore_errors=True)
         os.replace(partial, final)
-        _atomic_write_text(self.root / "latest", final.name)
+        atomic_write_text(self.root / "latest", final.name)
         self._prune(keep_name=final.name)
         return final
 
@@ -130,7 +130,7 @@ def _atomic_torch_save(obj: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_suffix(".tmp")
     with open(tmp, "w") as f:
         f.write(text)

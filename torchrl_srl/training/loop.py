@@ -27,8 +27,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.record.loggers import TensorboardLogger
-from tqdm import tqdm
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
@@ -43,6 +42,15 @@ from torchrl_srl.training.factory import (
     available_modalities,
     make_env,
     make_exploration_policy,
+)
+from torchrl_srl.training.interrupts import StopRequest
+from torchrl_srl.training.progress import Progress
+from torchrl_srl.training.resume import (
+    CONFIG_FILE,
+    ResumableTensorboardLogger,
+    check_resumable,
+    saved_config,
+    trim_records,
 )
 
 log = logging.getLogger(__name__)
@@ -141,15 +149,12 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
     if cfg.resume:
         run_dir = Path(cfg.resume)
-        saved = run_dir / "config.yaml"
-        if not saved.exists():
-            raise FileNotFoundError(f"resume={cfg.resume!r}: no config.yaml in that run directory")
-        cfg = OmegaConf.load(saved)
-        log.info("resuming %s with its saved config", run_dir)
+        check_resumable(saved_config(run_dir), cfg)
     validate_config(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    OmegaConf.save(cfg, run_dir / "config.yaml", resolve=True)
+    # Saved without ``resume``: the file describes the run, and a later resume starts from it.
+    OmegaConf.save(OmegaConf.merge(cfg, {"resume": None}), run_dir / CONFIG_FILE, resolve=True)
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
 
@@ -222,10 +227,12 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         include_replay_buffer=cfg.checkpoint.include_replay_buffer,
     )
     if cfg.resume:
-        counters.update(checkpointer.load())
+        counters.update(_restore(checkpointer, cfg, run_dir))
         log.info("resumed at %d env steps, %d updates", counters["env_steps"], updater.num_updates)
-
-    logger = TensorboardLogger(exp_name="", log_dir=str(run_dir / "tb"))
+    # Events of an earlier process after the checkpoint are hidden: this one logs them again.
+    logger = ResumableTensorboardLogger(
+        run_dir / "tb", purge_step=counters["env_steps"] + 1 if cfg.resume else None
+    )
     collector = Collector(
         env,
         explore,
@@ -239,63 +246,106 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         auto_register_policy_transforms=False,
     )
-    progress = tqdm(
-        total=cfg.total_steps,
-        initial=counters["env_steps"],
-        unit="step",
-        disable=not cfg.logger.progress_bar,
-        dynamic_ncols=True,
+    progress = Progress(
+        total_steps=cfg.total_steps,
+        done_steps=counters["env_steps"],
+        eval_interval=cfg.eval.interval_steps,
+        steps_per_eval=cfg.eval.steps * len(cfg.env.test_tracks),
+        enabled=cfg.logger.progress_bar,
     )
+    checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
+    log.info("run directory: %s", run_dir)
     try:
-        collect_start = time.perf_counter()
-        for batch in collector:
-            remaining = cfg.total_steps - counters["env_steps"]
-            batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
-            collect_s = time.perf_counter() - collect_start
-            replay_buffer.extend(batch)
-            counters["env_steps"] += batch.numel()
-            progress.update(batch.numel())
-            step = counters["env_steps"]
-            _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
-
-            update_start = time.perf_counter()
-            # Transitions count towards updates once the first buffer.min_size are stored, so
-            # the total is K * (total_steps - min_size) / k whatever the episode boundaries.
-            counted = step - max(cfg.buffer.min_size, step - batch.numel())
-            owed = schedule.updates_for(max(counted, 0))
-            metrics = {}
-            if owed:
-                if not counters["calibrated"]:
-                    _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step)
-                    counters["calibrated"] = True
-                metrics = updater.run(replay_buffer, owed, cfg.buffer.batch_size)
-            update_s = time.perf_counter() - update_start
-            for key, value in metrics.items():
-                logger.log_scalar(f"train/{key}", value, step=step)
-            logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
-            logger.log_scalar("time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step)
-            if owed and update_s > 0:
-                logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
-
-            if step >= counters["next_eval"] or step >= cfg.total_steps:
-                _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
-                counters["next_eval"] = (
-                    step // cfg.eval.interval_steps + 1
-                ) * cfg.eval.interval_steps
-            if step >= counters["next_checkpoint"] or step >= cfg.total_steps:
-                counters["next_checkpoint"] = (
-                    step // cfg.checkpoint.interval_steps + 1
-                ) * cfg.checkpoint.interval_steps
-                checkpointer.save(step, counters)
-            if step >= cfg.total_steps:
-                break
+        with StopRequest() as stop, logging_redirect_tqdm():
             collect_start = time.perf_counter()
-        torch.save(model.state_dict(), run_dir / "model.pt")
+            unfinished = counters["env_steps"] < cfg.total_steps  # False: resuming a finished run
+            for batch in collector if unfinished else ():
+                remaining = cfg.total_steps - counters["env_steps"]
+                batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
+                collect_s = time.perf_counter() - collect_start
+                replay_buffer.extend(batch)
+                counters["env_steps"] += batch.numel()
+                step = counters["env_steps"]
+                records = _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
+                progress.collected(batch.numel(), [r["mean_reward"] for r in records])
+
+                update_start = time.perf_counter()
+                # Transitions count towards updates once the first buffer.min_size are stored,
+                # so the total is K * (total_steps - min_size) / k whatever the episode lengths.
+                counted = step - max(cfg.buffer.min_size, step - batch.numel())
+                owed = schedule.updates_for(max(counted, 0))
+                metrics = {}
+                if owed:
+                    if not counters["calibrated"]:
+                        _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step)
+                        counters["calibrated"] = True
+                    metrics = updater.run(replay_buffer, owed, cfg.buffer.batch_size)
+                update_s = time.perf_counter() - update_start
+                for key, value in metrics.items():
+                    logger.log_scalar(f"train/{key}", value, step=step)
+                logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
+                logger.log_scalar(
+                    "time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step
+                )
+                if owed and update_s > 0:
+                    logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
+
+                finished = step >= cfg.total_steps
+                if step >= counters["next_eval"] or finished:
+                    _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
+                    progress.evaluated()
+                    counters["next_eval"] = (
+                        step // cfg.eval.interval_steps + 1
+                    ) * cfg.eval.interval_steps
+                # A chunk ends with whole episodes, updated on and evaluated: the safe point
+                # to stop at, and to checkpoint at by steps or by time.
+                if (
+                    step >= counters["next_checkpoint"]
+                    or finished
+                    or stop.signal
+                    or time.monotonic() >= checkpoint_due_s
+                ):
+                    counters["next_checkpoint"] = (
+                        step // cfg.checkpoint.interval_steps + 1
+                    ) * cfg.checkpoint.interval_steps
+                    checkpointer.save(step, counters)
+                    checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
+                if finished or stop.signal:
+                    break
+                collect_start = time.perf_counter()
+        if stop.signal is None:
+            torch.save(model.state_dict(), run_dir / "model.pt")
     finally:
         progress.close()
+        logger.experiment.flush()
         collector.shutdown()
         evaluator.close()
-    return {**counters, "num_updates": updater.num_updates, "run_dir": str(run_dir)}
+    stopped_by = stop.signal.name if stop.signal is not None else None
+    return {
+        **counters,
+        "num_updates": updater.num_updates,
+        "run_dir": str(run_dir),
+        "stopped_by": stopped_by,
+    }
+
+
+def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+    """Load the latest checkpoint (if any) and cut the records back to it; its counters."""
+    if checkpointer.latest() is None:
+        log.warning("%s has no checkpoint yet: the run starts over", run_dir)
+        trim_records(run_dir, 0)
+        return {}
+    counters = checkpointer.load()
+    if cfg.total_steps < counters["env_steps"]:
+        raise ValueError(
+            f"total_steps={cfg.total_steps} is below the {counters['env_steps']} env steps "
+            f"the run's checkpoint has already collected"
+        )
+    trim_records(run_dir, counters["env_steps"])
+    if cfg.total_steps > counters["env_steps"]:
+        # An extended run's earlier final model is not final any more.
+        (run_dir / "model.pt").unlink(missing_ok=True)
+    return counters
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:
@@ -319,7 +369,8 @@ def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> N
         logger.log_scalar("calibration/c_qfix", qfix_coef, step=step)
 
 
-def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
+def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> list[dict[str, Any]]:
+    """Record the chunk's complete episodes (file, TensorBoard, best parameters); returns them."""
     records = _episode_records(batch, counters["env_steps"])
     with open(run_dir / "episodes.jsonl", "a") as f:
         for record in records:
@@ -336,6 +387,7 @@ def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
             logger.log_scalar("train/episode_mean_reward", record["mean_reward"], step=step)
             logger.log_scalar("train/episode_reward", record["total_reward"], step=step)
             logger.log_scalar("train/episode_length", record["length"], step=step)
+    return records
 
 
 def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
