@@ -13,6 +13,8 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from tests.training.conftest import load_config
+from torchrl_srl.training.loop import train
+from torchrl_srl.training.pretraining import pretrain_and_train
 from torchrl_srl.training.resume import check_resumable, resumed_config, trim_records
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -179,3 +181,62 @@ def test_trimming_drops_records_after_the_checkpoint_and_a_half_written_line(tmp
     (tmp_path / "episodes.jsonl").write_text("\n".join(lines) + '\n{"env_st')
     trim_records(tmp_path, 300)
     assert (tmp_path / "episodes.jsonl").read_text() == "\n".join(lines[:2]) + "\n"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_run_with_a_checkpoint_and_the_resume_command(tmp_path, stop_signal):
+    run_dir = tmp_path / "run"
+    # No checkpoint by steps before the end: only the signal's checkpoint can be resumed from.
+    args = [*OVERRIDES, "total_steps=3000", "checkpoint.interval_steps=10000"]
+    victim = _run(*args, f"run_dir={run_dir}", cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while not (run_dir / "episodes.jsonl").exists() or not _records(run_dir, "episodes.jsonl"):
+        assert victim.poll() is None, victim.stdout.read()
+        assert time.monotonic() < deadline, "no episode within 120 s"
+        time.sleep(0.02)
+    victim.send_signal(stop_signal)
+    output = victim.communicate(timeout=120)[0]
+    assert victim.returncode == 128 + stop_signal, output
+    assert "Traceback" not in output
+    assert f"continue with: {sys.executable} " in output and f"resume={run_dir}" in output
+    stopped_at = _final_state(run_dir)["counters"]["env_steps"]
+    assert _records(run_dir, "episodes.jsonl")[-1]["env_steps"] == stopped_at < 3000
+    assert not (run_dir / "model.pt").exists()  # the run is not complete
+
+    resumed = _run(f"resume={run_dir}", f"total_steps={stopped_at + 150}", cwd=tmp_path)
+    output = resumed.communicate(timeout=300)[0]
+    assert resumed.returncode == 0, output
+    assert f"resumed at {stopped_at} env steps" in output
+    episodes = _records(run_dir, "episodes.jsonl")
+    assert [e["episode"] for e in episodes] == list(range(len(episodes)))
+    assert (run_dir / "model.pt").exists()
+
+
+def test_checkpoints_are_also_written_by_wall_clock_time(smoke_config, tmp_path):
+    cfg = smoke_config(
+        "rl_torcs",
+        "env.modalities=[track,car]",
+        "total_steps=300",
+        "checkpoint.interval_steps=10000",
+        "checkpoint.interval_minutes=1e-9",  # due after every chunk
+    )
+    train(cfg, run_dir=tmp_path)
+    steps = sorted(
+        int(p.name.removeprefix("step_")) for p in (tmp_path / "checkpoints").glob("step_*")
+    )
+    # The final one, and the one kept before it: written by time, at no multiple of the interval.
+    assert len(steps) == 2 and 0 < steps[0] < steps[1] == 300
+
+
+@pytest.mark.slow
+def test_a_pretraining_run_resumes_its_stages_in_their_directories(smoke_config, tmp_path):
+    cfg = smoke_config("pretrain_torcs", "env.modalities=[track,car]", "method=rl")
+    pretrain_and_train(cfg, run_dir=tmp_path)
+    collected = (tmp_path / "collect" / "episodes.jsonl").read_text()
+    extended = OmegaConf.merge(cfg, {"resume": str(tmp_path), "total_steps": cfg.total_steps + 100})
+    result = pretrain_and_train(extended, run_dir=tmp_path)
+    assert result["env_steps"] == cfg.total_steps + 100
+    assert (tmp_path / "collect" / "episodes.jsonl").read_text() == collected
+    episodes = _records(tmp_path / "train", "episodes.jsonl")
+    assert [e["episode"] for e in episodes] == list(range(len(episodes)))

@@ -29,6 +29,17 @@ def action_table(device: torch.device | str | None = None) -> torch.Tensor:
     return table
 
 
+def step_action(tensordict) -> torch.Tensor:
+    """The ``action`` entry of a step's tensordict; ``ValueError`` naming its keys when absent."""
+    action = tensordict.get("action", None)
+    if action is None:
+        raise ValueError(
+            f"a step needs an 'action' entry of indices in [0, {NUM_ACTIONS}), the tensordict has "
+            f"only {sorted(str(key) for key in tensordict.keys())}"
+        )
+    return action
+
+
 def validate_action(
     action: torch.Tensor, batch_shape: torch.Size | tuple[int, ...], check_range: bool = True
 ) -> torch.Tensor:

@@ -52,56 +52,12 @@ from torchrl_srl.training.resume import (
     saved_config,
     trim_records,
 )
+from torchrl_srl.training.validation import validate_config
 
 log = logging.getLogger(__name__)
 
 #: Policy outputs the collector writes; stale as soon as the networks change, so not stored.
 _POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value")
-
-
-def validate_config(cfg: DictConfig) -> None:
-    """Fail fast, naming the bad value, before anything is built or collected."""
-    METHODS.get(cfg.method, online=True)
-    positive_ints = {
-        "total_steps": cfg.total_steps,
-        "threads": cfg.threads,
-        "buffer.capacity": cfg.buffer.capacity,
-        "buffer.batch_size": cfg.buffer.batch_size,
-        "eval.interval_steps": cfg.eval.interval_steps,
-        "eval.steps": cfg.eval.steps,
-        "checkpoint.interval_steps": cfg.checkpoint.interval_steps,
-    }
-    for name, value in positive_ints.items():
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a positive int, got {value!r}")
-    samples = cfg.eval.diagnostics_samples
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-        raise ValueError(f"eval.diagnostics_samples must be an int >= 0, got {samples!r}")
-    reuse = cfg.buffer.sample_reuse
-    if isinstance(reuse, bool) or not isinstance(reuse, int | float) or not reuse > 0:
-        raise ValueError(f"buffer.sample_reuse must be a positive number, got {reuse!r}")
-    scale = cfg.rl.reward_scale
-    if isinstance(scale, bool) or not isinstance(scale, int | float) or not scale > 0:
-        raise ValueError(f"rl.reward_scale must be a positive number, got {scale!r}")
-    if cfg.buffer.min_size < cfg.buffer.batch_size:
-        raise ValueError(
-            f"buffer.min_size ({cfg.buffer.min_size}) must be >= buffer.batch_size "
-            f"({cfg.buffer.batch_size})"
-        )
-    for name in ("coefs", "qfix_coef"):
-        value = cfg.srl[name]
-        if isinstance(value, str) and value != "auto":
-            raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
-    if cfg.init.fixed_representation and cfg.method != "rl":
-        raise ValueError(
-            f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
-            f"got method {cfg.method!r}"
-        )
-    if cfg.env.train_track in cfg.env.test_tracks:
-        raise ValueError(
-            f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
-            f"{list(cfg.env.test_tracks)}: the protocol tests on tracks the agent never saw"
-        )
 
 
 def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:

@@ -28,7 +28,9 @@ from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import supported_terms
-from torchrl_srl.training.loop import train, validate_config
+from torchrl_srl.training.loop import train
+from torchrl_srl.training.resume import CONFIG_FILE, check_resumable, saved_config
+from torchrl_srl.training.validation import validate_config
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +49,10 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             f"training/test tracks {[cfg.env.train_track, *cfg.env.test_tracks]}"
         )
     run_dir = Path(run_dir)
+    if cfg.resume:
+        check_resumable(saved_config(run_dir), cfg)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    OmegaConf.save(OmegaConf.merge(cfg, {"resume": None}), run_dir / CONFIG_FILE, resolve=True)
     online = OmegaConf.merge(
         cfg,
         {
@@ -68,7 +74,9 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         },
     )
     if not (collect_dir / "model.pt").exists():  # a re-run reuses a finished collection
-        train(collect, run_dir=collect_dir)
+        collected = train(_stage(collect, collect_dir), run_dir=collect_dir)
+        if collected["stopped_by"]:
+            return collected
     dataset = _load_dataset(collect_dir, collect.buffer.capacity)
     log.info("pre-training dataset: %d transitions from %s", len(dataset), cfg.pretrain.track)
 
@@ -100,7 +108,13 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
 
     # 3. On-line learning from the pre-trained model.
     online = OmegaConf.merge(online, {"init": {"model": str(pretrain_dir / "model.pt")}})
-    return train(online, run_dir=run_dir / "train")
+    return train(_stage(online, run_dir / "train"), run_dir=run_dir / "train")
+
+
+def _stage(cfg: DictConfig, stage_dir: Path) -> DictConfig:
+    """A stage's config: in its own directory, continued there when the run is resumed."""
+    resume = str(stage_dir) if cfg.resume and (stage_dir / CONFIG_FILE).exists() else None
+    return OmegaConf.merge(cfg, {"run_dir": str(stage_dir), "resume": resume})
 
 
 def _load_dataset(collect_dir: Path, capacity: int) -> TensorDictReplayBuffer:

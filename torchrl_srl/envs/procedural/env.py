@@ -16,7 +16,8 @@ import torch
 from tensordict import NestedKey, TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import action_table, validate_action
+from torchrl_srl.envs.actions import action_table, step_action, validate_action
+from torchrl_srl.envs.closing import EnvClosedError
 from torchrl_srl.envs.constants import (
     ANGLE_KEY,
     CAR_KEY,
@@ -163,6 +164,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         samples = self.track.centre.shape[0]
         wrapped = torch.arange(samples + max(steps), device=dev) % samples
         self._curvature = self.track.centre[wrapped, 4].to(torch.float32)
+        self._closed = False
         self._generator = torch.Generator(device=dev)
         self._generator.manual_seed(int(torch.randint(0, 2**62, ()).item()))
         zeros = torch.zeros(n, dtype=torch.float64, device=dev)
@@ -199,7 +201,13 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             seed = int(torch.randint(0, 2**62, ()).item())
         self._generator.manual_seed(int(seed))
 
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        self._closed = True
+        super().close(raise_if_closed=raise_if_closed)
+
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        if self._closed:
+            raise EnvClosedError(self)
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self._n)
@@ -268,7 +276,9 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         return tensordict
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action")
+        if self._closed:
+            raise EnvClosedError(self)
+        action = step_action(tensordict)
         # On CPU an index out of range fails the inputs' lookup (index_select checks its
         # indices), before anything changed: the range check then runs only for its error. On
         # CUDA the lookup would not fail cleanly, so the check runs first.

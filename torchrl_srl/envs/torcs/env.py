@@ -29,7 +29,8 @@ from tensordict import TensorDict
 from torchrl.data import Composite, TensorSpec, Unbounded
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, validate_action
+from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, step_action, validate_action
+from torchrl_srl.envs.closing import EnvClosedError
 from torchrl_srl.envs.constants import (
     CAR_DIM,
     CAR_KEY,
@@ -259,7 +260,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         self._seed = seed
 
     def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
-        link = self._link
+        link = self._open_link()
         for attempt in range(1, 4):
             obs = link.begin(link.episode + 1)
             if isinstance(obs, protocol.Observation):
@@ -276,13 +277,13 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         )
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        action = tensordict.get("action")
+        action = step_action(tensordict)
         # Fast path for the canonical int64 scalar; anything else goes through the shared check.
         index = action.item() if action.dtype is torch.int64 and action.dim() == 0 else -1
         if not 0 <= index < NUM_ACTIONS:
             index = int(validate_action(action, ()))
         steer, accel_brake = ACTION_TABLE[index]
-        link = self._link
+        link = self._open_link()
         obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))
         if not isinstance(obs, protocol.Observation):
             # A fault: the episode ends here, truncated, with the last observation and no reward
@@ -377,6 +378,12 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             )
         td = TensorDict._new_unsafe(entries, batch_size=unscalar, nested=False)
         return td if self._cpu else td.to(self.device)
+
+    def _open_link(self) -> BridgeLink:
+        link = self.__dict__.get("_link")
+        if link is None:
+            raise EnvClosedError(self)
+        return link
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         link = self.__dict__.pop("_link", None)

@@ -1,0 +1,130 @@
+"""A training config checked where it enters: each bad value is one error naming the key, the
+value and what is expected, before anything is built or collected."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_srl.methods.registry import METHODS
+
+
+def validate_config(cfg: DictConfig) -> None:
+    """Raise ``ValueError`` for the first bad value of ``cfg``."""
+    METHODS.get(cfg.method, online=True)
+    for key in (
+        "total_steps",
+        "threads",
+        "model.embedding_dim",
+        "env.num_envs",
+        "env.frame_skip",
+        "env.max_episode_steps",
+        "buffer.capacity",
+        "buffer.batch_size",
+        "buffer.min_size",
+        "eval.interval_steps",
+        "eval.steps",
+        "checkpoint.interval_steps",
+        "rl.target_update_interval",
+        "srl.alt_phase_updates",
+    ):
+        _expect(cfg, key, _is_int(_get(cfg, key)) and _get(cfg, key) >= 1, "a positive int")
+    for key in ("seed", "eval.diagnostics_samples"):
+        _expect(cfg, key, _is_int(_get(cfg, key)) and _get(cfg, key) >= 0, "a non-negative int")
+    _expect(
+        cfg,
+        "collector.init_random_steps",
+        _is_int(cfg.collector.init_random_steps) and cfg.collector.init_random_steps >= 0,
+        "a non-negative int",
+    )
+    for key in (
+        "buffer.sample_reuse",
+        "rl.reward_scale",
+        "optim.lr",
+        "checkpoint.interval_minutes",
+        "env.grace_period_s",
+    ):
+        _expect(cfg, key, _is_number(_get(cfg, key)) and _get(cfg, key) > 0, "a positive number")
+    for key in ("rl.gamma", "rl.epsilon", "eval.epsilon"):
+        _expect(
+            cfg, key, _is_number(_get(cfg, key)) and 0 <= _get(cfg, key) <= 1, "a number in [0, 1]"
+        )
+    _expect(
+        cfg, "srl.srl_coef", _is_number(cfg.srl.srl_coef) and cfg.srl.srl_coef >= 0, "a number >= 0"
+    )
+    betas = OmegaConf.to_object(cfg.optim.betas) if OmegaConf.is_list(cfg.optim.betas) else None
+    _expect(
+        cfg,
+        "optim.betas",
+        betas is not None and len(betas) == 2 and all(_is_number(b) and 0 <= b < 1 for b in betas),
+        "two numbers in [0, 1)",
+    )
+    norm = cfg.optim.max_grad_norm
+    _expect(
+        cfg,
+        "optim.max_grad_norm",
+        norm is None or (_is_number(norm) and norm > 0),
+        "null or a positive number",
+    )
+    if cfg.buffer.min_size < cfg.buffer.batch_size:
+        raise ValueError(
+            f"buffer.min_size ({cfg.buffer.min_size}) must be >= buffer.batch_size "
+            f"({cfg.buffer.batch_size})"
+        )
+    if cfg.buffer.capacity < cfg.buffer.min_size:
+        raise ValueError(
+            f"buffer.capacity ({cfg.buffer.capacity}) must be >= buffer.min_size "
+            f"({cfg.buffer.min_size}): updates would never start"
+        )
+    for name in ("coefs", "qfix_coef"):
+        value = cfg.srl[name]
+        if isinstance(value, str) and value != "auto":
+            raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
+    stray = [term for term in cfg.srl.probe if term not in cfg.srl.terms]
+    if stray:
+        raise ValueError(
+            f"srl.probe={list(cfg.srl.probe)}: expected terms of srl.terms {list(cfg.srl.terms)}, "
+            f"{stray} is not one"
+        )
+    _check_device(cfg.device)
+    if cfg.init.fixed_representation and cfg.method != "rl":
+        raise ValueError(
+            f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
+            f"got method {cfg.method!r}"
+        )
+    if cfg.env.train_track in cfg.env.test_tracks:
+        raise ValueError(
+            f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
+            f"{list(cfg.env.test_tracks)}: the protocol tests on tracks the agent never saw"
+        )
+
+
+def _check_device(name: Any) -> None:
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError):
+        raise ValueError(
+            f"device={name!r}: expected a torch device such as 'cpu' or 'cuda'"
+        ) from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device={name!r}: CUDA is not available on this machine (use device=cpu)")
+
+
+def _get(cfg: DictConfig, key: str) -> Any:
+    return OmegaConf.select(cfg, key)
+
+
+def _expect(cfg: DictConfig, key: str, ok: bool, expected: str) -> None:
+    if not ok:
+        raise ValueError(f"{key}={_get(cfg, key)!r}: expected {expected}")
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
