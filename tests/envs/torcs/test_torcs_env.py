@@ -5,7 +5,9 @@ import logging
 import os
 import signal
 import socket
+import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -15,6 +17,7 @@ from torchrl.envs import EnvBase, ParallelEnv, SerialEnv
 from torchrl.envs.utils import _StepMDP, check_env_specs
 
 from tests.envs.tensordicts import same_entries
+from tests.envs.torcs.test_torcs_protocol import obs_datagram
 from torchrl_srl.envs.constants import (
     NUM_TRACK_SENSORS,
     TRACK_OFF_VALUE,
@@ -271,6 +274,30 @@ def test_garbled_and_stale_datagrams_are_counted_and_dropped(make_env, caplog):
     assert env.faults == 0 and not td["done"].item()
 
 
+def test_a_forged_end_of_race_or_observation_from_another_process_is_ignored(make_env):
+    # Another local process that knows the port, episode and step (all easy to guess) sends an
+    # end-of-race and an observation at 123 m/s ahead of every real one.
+    env = make_env()
+    td = env.reset()
+    link = env._link
+    intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    forged_values = [123.0] * link.layout.n_floats
+    policy = LaneKeepingPolicy()
+    for _ in range(30):
+        bye = protocol.HEADER.pack(
+            protocol.MAGIC_OBS, protocol.VERSION, protocol.KIND_BYE, link.episode, link.step
+        )
+        obs = obs_datagram(link.episode, link.step + 1, values=forged_values, layout=link.layout)
+        intruder.sendto(bye, ("127.0.0.1", link.port))
+        intruder.sendto(obs, ("127.0.0.1", link.port))
+        time.sleep(0.002)  # both are queued before the bridge's reply
+        td = env.step(policy(td))["next"]
+        assert not td["done"].item()
+        assert (td["state"] != 123.0).all()
+    intruder.close()
+    assert env.stale_datagrams >= 60 and env.faults == 0
+
+
 def test_the_bridge_never_applies_a_stale_or_foreign_action(make_env):
     # TORCS is deterministic, so replies for other steps or episodes (full throttle, hard left)
     # sent ahead of every real one must leave the trajectory bit-identical.
@@ -325,7 +352,8 @@ def test_bad_arguments_are_rejected_with_the_value():
         TorcsEnv(TRACK, frame_skip=0)
     with pytest.raises(ValueError, match="track_sensor_angles_deg must be 19 angles"):
         TorcsEnv(TRACK, track_sensor_angles_deg=[0.0])
-    assert set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*")) == leftovers
+    # No folder of its own left behind (a launch may remove those of dead owners).
+    assert set(Path(tempfile.gettempdir()).glob("torchrl-srl-torcs-*")) <= leftovers
 
 
 @pytest.mark.parametrize(
@@ -391,3 +419,27 @@ def test_multi_process_collector_runs_torcs_workers():
     for batch in batches:
         assert batch.numel() == 400
         assert (batch["next", "state", "speed_mps"].max() > 10).item()
+
+
+def test_a_reset_in_a_short_lived_thread_leaves_its_torcs_running(make_env):
+    env = make_env()
+    first = []
+    thread = threading.Thread(target=lambda: first.append(env.reset()))
+    thread.start()
+    thread.join()  # the thread that launched TORCS is gone
+    time.sleep(0.5)
+    assert env._link.torcs.alive()
+    td = env.step(LaneKeepingPolicy()(first[0]))["next"]
+    assert env.faults == 0 and not td["done"].item()
+
+
+def test_a_launch_removes_the_temporary_folders_of_dead_owners(make_env, tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = tmp_path / f"torchrl-srl-torcs-{dead.pid}-abc123"
+    mine = tmp_path / f"torchrl-srl-torcs-{os.getpid()}-abc123"
+    for folder in (stale, mine):
+        (folder / "local").mkdir(parents=True)
+    make_env()
+    assert not stale.exists() and mine.exists()

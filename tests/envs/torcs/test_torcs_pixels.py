@@ -272,3 +272,17 @@ def test_bad_camera_options_are_one_clear_error():
     for bad in (-1, 1.0, False):
         with pytest.raises(ValueError, match=f"render_threads must be an int >= 0, got {bad!r}"):
             TorcsEnv(TRACK, pixels=True, render_threads=bad)
+
+
+def test_the_virtual_display_admits_only_clients_with_its_cookie(make_env):
+    env = make_env()
+    env.reset()
+    torcs = env._link.torcs
+
+    def xdpyinfo(**env_vars):
+        return subprocess.run(
+            ["xdpyinfo"], env={**os.environ, **env_vars}, capture_output=True, timeout=30
+        ).returncode
+
+    assert xdpyinfo(DISPLAY=torcs.display.name, XAUTHORITY=os.devnull) != 0
+    assert xdpyinfo(**torcs.display_env()) == 0

@@ -29,12 +29,14 @@ def test_c_header_and_python_state_the_same_format():
     assert c["SRL_MAGIC_OBS"] == protocol.MAGIC_OBS
     assert c["SRL_MAGIC_CMD"] == protocol.MAGIC_CMD
     assert c["SRL_VERSION"] == protocol.VERSION
-    for kind in ("OBS", "BYE", "ACT", "END"):
+    for kind in ("OBS", "BYE", "ACT", "END", "HELLO"):
         assert c[f"SRL_KIND_{kind}"] == getattr(protocol, f"KIND_{kind}")
     assert c["SRL_HEADER_BYTES"] == protocol.HEADER.size
     assert c["SRL_OBS_META_BYTES"] == protocol.OBS_META.size
     assert c["SRL_ACT_BYTES"] == protocol.ACT.size
     assert c["SRL_END_BYTES"] == protocol.END.size
+    assert c["SRL_TOKEN_BYTES"] == protocol.TOKEN_BYTES
+    assert c["SRL_HEADER_BYTES"] + c["SRL_TOKEN_BYTES"] == protocol.HELLO.size
     for flag in ("FIRST", "LAP_COMPLETE", "CAR_OUT"):
         assert c[f"SRL_FLAG_{flag}"] == getattr(protocol, f"FLAG_{flag}")
     for field in ("SPEED_X", "WHEEL_SPIN", "TRACK_POS", "ANGLE", "SPEED_MPS", "DISTANCE_M"):
@@ -97,6 +99,13 @@ def test_bye_parses():
     assert parse_bytes(data) == protocol.Bye(4, 9)
 
 
+def test_hello_parses_to_its_token_and_a_short_one_is_rejected():
+    token = bytes(range(protocol.TOKEN_BYTES))
+    assert parse_bytes(protocol.encode_hello(4, token)) == protocol.Hello(4, token)
+    with pytest.raises(protocol.ProtocolError, match="HELLO of 31 bytes, expected 32"):
+        parse_bytes(protocol.encode_hello(4, token)[:-1])
+
+
 @pytest.mark.parametrize(
     ("data", "reason"),
     [
@@ -125,7 +134,7 @@ def test_fuzzed_bytes_never_crash_the_parser(data):
         message = parse_bytes(data)
     except protocol.ProtocolError:
         return
-    assert isinstance(message, (protocol.Observation, protocol.Bye))
+    assert isinstance(message, (protocol.Observation, protocol.Bye, protocol.Hello))
 
 
 @settings(max_examples=300, deadline=None)
@@ -153,7 +162,13 @@ def test_commands_have_the_sizes_the_bridge_expects():
     end = protocol.encode_end(1, 2, 3)
     assert len(act) == protocol.ACT.size == 28
     assert len(end) == protocol.END.size == 20
-    assert protocol.HEADER.unpack_from(act) == (protocol.MAGIC_CMD, 1, protocol.KIND_ACT, 1, 2)
+    assert protocol.HEADER.unpack_from(act) == (
+        protocol.MAGIC_CMD,
+        protocol.VERSION,
+        protocol.KIND_ACT,
+        1,
+        2,
+    )
     assert protocol.END.unpack(end)[-1] == 3
 
 

@@ -3,14 +3,18 @@
 ``BridgeLink`` knows nothing of TorchRL. It starts episodes (the next race of the TORCS event, or a
 fresh TORCS), sends one action per step and returns the observation for exactly that step; every
 other datagram is counted and dropped, so a late or stale message is never taken for the current
-step. Anything that goes wrong comes back as a string saying why, so that the env can end the
+step. Only the bridge is listened to: each TORCS is launched with a fresh random token, each race's
+bridge sends it back in a HELLO, and from then on datagrams from any other address count as
+stale. Anything that goes wrong comes back as a string saying why, so that the env can end the
 episode as truncated; :meth:`fault` then logs it and stops TORCS, and the next :meth:`begin`
 launches a new one.
 """
 
 from __future__ import annotations
 
+import hmac
 import logging
+import secrets
 import socket
 import struct
 import time
@@ -60,7 +64,8 @@ class BridgeLink:
             socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("@ll", seconds, microseconds)
         )
         self.bridge_env = {**bridge_env, "SRL_BRIDGE_ADDR": f"127.0.0.1:{self.port}"}
-        self.peer: tuple[str, int] | None = None
+        self.token = b""  # the running TORCS's token
+        self.peer: tuple[str, int] | None = None  # the current race's bridge, once it said HELLO
         self.episode = 0
         self.step = 0  # the step of the last OBS received, the one the bridge waits on
         self.awaiting_reply = False  # the bridge blocks on our reply to OBS(episode, step)
@@ -82,12 +87,14 @@ class BridgeLink:
             self.send(protocol.encode_end(self.episode, self.step, episode))
             self.races_left -= 1
         else:
+            self.token = secrets.token_bytes(protocol.TOKEN_BYTES)
+            env = {"SRL_BRIDGE_EPISODE": str(episode), "SRL_BRIDGE_TOKEN": self.token.hex()}
             try:
-                self.torcs.launch({**self.bridge_env, "SRL_BRIDGE_EPISODE": str(episode)})
+                self.torcs.launch({**self.bridge_env, **env})
             except OSError as err:
                 return f"cannot start torcs-bin: {err}"
-            self.peer = None
             self.races_left = self.races_per_process - 1
+        self.peer = None  # the next race's bridge has a socket of its own
         self.awaiting_reply = False
         self.episode = episode
         return self.receive(0)
@@ -139,15 +146,27 @@ class BridgeLink:
                     err,
                 )
                 continue
-            if message.episode != episode or (
-                isinstance(message, protocol.Observation) and message.step != step
+            if self.peer is None:
+                if isinstance(message, protocol.Hello) and message.episode == episode:
+                    if hmac.compare_digest(message.token, self.token):
+                        self.peer = peer
+                        continue
+                    self.garbled_datagrams += 1
+                    log.warning("TorcsEnv: rejected a HELLO from %s with a wrong token", peer)
+                    continue
+                self.stale_datagrams += 1  # nothing counts before the bridge said HELLO
+                continue
+            if (
+                peer != self.peer
+                or message.episode != episode
+                or isinstance(message, protocol.Hello)
+                or (isinstance(message, protocol.Observation) and message.step != step)
             ):
                 self.stale_datagrams += 1
                 continue
             if isinstance(message, protocol.Bye):
                 self.awaiting_reply = False
                 return f"TORCS ended the race by itself after step {message.step}"
-            self.peer = peer
             self.step = step
             self.awaiting_reply = True
             self.last_observation = message

@@ -10,8 +10,10 @@ the one before) until the bridge reports the first observation.
 
 ``torcs-bin`` is started directly (the ``/usr/games/torcs`` wrapper hides crashes and always exits
 0), in its own session and process group, with a private local directory and race file in a
-temporary folder. Only the process group of a process started here is ever signalled, and only
-while that process is still our un-reaped child (so its pid cannot have been reused).
+temporary folder named after the owning pid (a later launch removes those of dead owners). Only
+the process group of a process started here is ever signalled, and only while that process is
+still our un-reaped child (so its pid cannot have been reused). The virtual display admits only
+clients holding the cookie in that folder's Xauthority file.
 """
 
 from __future__ import annotations
@@ -21,12 +23,16 @@ import ctypes
 import logging
 import os
 import re
+import secrets
 import select
 import shutil
 import signal
+import struct
 import subprocess
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -177,19 +183,84 @@ def _die_with_parent() -> None:
     ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
+_launchers: dict[int, ThreadPoolExecutor] = {}
+_launchers_lock = threading.Lock()
+
+
+def _spawn(cmd: list[str], **kwargs) -> subprocess.Popen:
+    """``subprocess.Popen(cmd, preexec_fn=_die_with_parent, **kwargs)`` from this process's
+    launcher thread.
+
+    The parent-death signal fires when the *thread* that forked the child ends, not the process:
+    a reset in a short-lived thread would kill its TORCS as that thread exits. The launcher
+    thread lives as long as the process (one per pid: a forked child makes its own).
+    """
+    with _launchers_lock:
+        launcher = _launchers.get(os.getpid())
+        if launcher is None:
+            launcher = ThreadPoolExecutor(1, thread_name_prefix="torcs-launcher")
+            _launchers[os.getpid()] = launcher
+    return launcher.submit(subprocess.Popen, cmd, preexec_fn=_die_with_parent, **kwargs).result()
+
+
+#: Temporary folders are named ``<prefix><owner pid>-<random>``.
+WORKDIR_PREFIX = "torchrl-srl-torcs-"
+
+
+def remove_stale_workdirs(root: Path | None = None) -> list[Path]:
+    """Remove this user's temporary folders whose owner process is gone (SIGKILLed: nothing else
+    could remove them); returns those removed."""
+    root = Path(root if root is not None else tempfile.gettempdir())
+    removed = []
+    for path in root.glob(f"{WORKDIR_PREFIX}*"):
+        owner = re.fullmatch(rf"{WORKDIR_PREFIX}(\d+)-\w+", path.name)
+        if owner is None or path.stat().st_uid != os.getuid() or _alive(int(owner[1])):
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def write_xauthority(path: Path) -> None:
+    """An Xauthority file with one MIT-MAGIC-COOKIE-1 of 16 random bytes for any display (family
+    FamilyWild, no display number: Xvfb picks its number only when it starts)."""
+
+    def field(data: bytes) -> bytes:
+        return struct.pack(">H", len(data)) + data
+
+    entry = struct.pack(">H", 0xFFFF) + field(b"") + field(b"")
+    entry += field(b"MIT-MAGIC-COOKIE-1") + field(secrets.token_bytes(16))
+    path.touch(mode=0o600)
+    path.write_bytes(entry)
+
+
 class VirtualDisplay:
     """One ``Xvfb`` in its own process group, on a display number it picked itself; it dies with
     the process that started it."""
 
-    def __init__(self, side: int, log_path: Path, start_timeout_s: float = 10.0) -> None:
+    def __init__(
+        self, side: int, log_path: Path, auth_path: Path, start_timeout_s: float = 10.0
+    ) -> None:
         xvfb = _need_program("Xvfb", "xvfb")
         read_fd, write_fd = os.pipe()
         with open(log_path, "ab") as log_file:
-            self.proc = subprocess.Popen(
+            self.proc = _spawn(
                 [
                     xvfb,
                     "-displayfd",
                     str(write_fd),
+                    "-auth",
+                    str(auth_path),
                     "-screen",
                     "0",
                     f"{side}x{side}x24",
@@ -199,7 +270,6 @@ class VirtualDisplay:
                     "GLX",
                 ],
                 pass_fds=(write_fd,),
-                preexec_fn=_die_with_parent,
                 stdin=subprocess.DEVNULL,
                 stdout=log_file,
                 stderr=subprocess.STDOUT,
@@ -257,11 +327,14 @@ class TorcsProcess:
         if gui:  # fail here, not at the first reset
             _need_program("Xvfb", "xvfb")
         self.xdotool = _need_program("xdotool", "xdotool") if gui else None
-        self.workdir = Path(tempfile.mkdtemp(prefix="torchrl-srl-torcs-"))
+        remove_stale_workdirs()
+        self.workdir = Path(tempfile.mkdtemp(prefix=f"{WORKDIR_PREFIX}{os.getpid()}-"))
         self.local_dir = self.workdir / "local"
+        self.xauthority = self.workdir / "Xauthority"
         try:
             shutil.copytree(install.config_dir, self.local_dir, symlinks=True)
             if gui:  # the GUI's Quick Race menu runs this file
+                write_xauthority(self.xauthority)
                 self.race_file = self.local_dir / "config" / "raceman" / "quickrace.xml"
                 configure_gui(self.local_dir, pixels, view_distance_factor)
             else:
@@ -297,17 +370,18 @@ class TorcsProcess:
         ]
         if self.pixels:
             if self.display is None or self.display.proc.poll() is not None:
-                self.display = VirtualDisplay(self.pixels, self.workdir / "xvfb.log")
-            env["DISPLAY"] = self.display.name
+                self.display = VirtualDisplay(
+                    self.pixels, self.workdir / "xvfb.log", self.xauthority
+                )
+            env.update(self.display_env())
             self.last_press = time.monotonic()  # give the window time to appear
         else:
             cmd += ["-r", str(self.race_file)]
         with open(self.log_path, "ab") as log_file:
-            self.proc = subprocess.Popen(
+            self.proc = _spawn(
                 cmd,
                 cwd=self.install.data_dir,
                 env=env,
-                preexec_fn=_die_with_parent,
                 stdin=subprocess.DEVNULL,
                 stdout=log_file,
                 stderr=subprocess.STDOUT,
@@ -328,12 +402,16 @@ class TorcsProcess:
         with contextlib.suppress(subprocess.TimeoutExpired):
             subprocess.run(
                 [self.xdotool, "key", "Return"],
-                env={**os.environ, "DISPLAY": self.display.name},
+                env={**os.environ, **self.display_env()},
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
                 timeout=2,
             )
+
+    def display_env(self) -> dict[str, str]:
+        """The environment a client of the virtual display needs (GUI mode, once launched)."""
+        return {"DISPLAY": self.display.name, "XAUTHORITY": str(self.xauthority)}
 
     @property
     def pid(self) -> int | None:

@@ -2,7 +2,9 @@
 that both state the same numbers).
 
 One UDP datagram per message over 127.0.0.1, little-endian. Every message starts with
-``magic, version, kind, episode, step``. The bridge sends OBS(episode, step) and blocks until the
+``magic, version, kind, episode, step``. Each race the bridge first sends HELLO with the random
+token TORCS was launched with (``SRL_BRIDGE_TOKEN``): the client then accepts datagrams from that
+address only, so no other local process can pose as the bridge. The bridge sends OBS(episode, step) and blocks until the
 reply for exactly (episode, step) arrives; the client discards every OBS that is not the one it
 waits for. An OBS carries flags, the counts of range finders and curvature lookaheads, the length
 of the camera image (0 without one), then float32 values: the core block (SI units, the shared env
@@ -24,17 +26,21 @@ from typing import NamedTuple
 
 MAGIC_OBS = 0x4F4C5253  # "SRLO"
 MAGIC_CMD = 0x434C5253  # "SRLC"
-VERSION = 1
+VERSION = 2
 
 KIND_OBS = 1
 KIND_BYE = 2
 KIND_ACT = 3
 KIND_END = 4
+KIND_HELLO = 5
 
 HEADER = struct.Struct("<IHHII")
 OBS_META = struct.Struct("<IHHI")
 ACT = struct.Struct("<IHHIIfff")
 END = struct.Struct("<IHHIII")
+#: Bytes of the per-launch token a HELLO carries.
+TOKEN_BYTES = 16
+HELLO = struct.Struct(f"<IHHII{TOKEN_BYTES}s")
 HEADER_BYTES = HEADER.size
 OBS_PAYLOAD_OFFSET = HEADER.size + OBS_META.size
 
@@ -192,7 +198,14 @@ class Bye(NamedTuple):
     step: int
 
 
-def parse(data, length: int, layout: ObsLayout) -> Observation | Bye:
+class Hello(NamedTuple):
+    """A race's bridge announcing itself with the token its TORCS was launched with."""
+
+    episode: int
+    token: bytes
+
+
+def parse(data, length: int, layout: ObsLayout) -> Observation | Bye | Hello:
     """Parse the first ``length`` bytes of ``data`` (any buffer: the datagram as received).
 
     Raises :class:`ProtocolError` for anything that is not exactly a message of this layout.
@@ -210,6 +223,10 @@ def parse(data, length: int, layout: ObsLayout) -> Observation | Bye:
         if length != HEADER_BYTES:
             raise ProtocolError(f"BYE of {length} bytes, expected {HEADER_BYTES}")
         return Bye(episode, step)
+    if kind == KIND_HELLO:
+        if length != HELLO.size:
+            raise ProtocolError(f"HELLO of {length} bytes, expected {HELLO.size}")
+        return Hello(episode, HELLO.unpack_from(data)[-1])
     if kind != KIND_OBS:
         raise ProtocolError(f"unknown message kind {kind}")
     if length < OBS_PAYLOAD_OFFSET:
@@ -244,3 +261,8 @@ def encode_act(episode: int, step: int, steer: float, accel: float, brake: float
 
 def encode_end(episode: int, step: int, next_episode: int) -> bytes:
     return END.pack(MAGIC_CMD, VERSION, KIND_END, episode, step, next_episode)
+
+
+def encode_hello(episode: int, token: bytes) -> bytes:
+    """What the bridge sends (the tests forge it)."""
+    return HELLO.pack(MAGIC_OBS, VERSION, KIND_HELLO, episode, 0, token)

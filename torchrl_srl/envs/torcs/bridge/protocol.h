@@ -12,6 +12,10 @@
  * a reply carrying exactly (episode, step); anything else is discarded, so a late or stale reply is
  * never applied to the wrong step.
  *
+ * HELLO (bridge -> Python): header (step 0), then the SRL_TOKEN_BYTES token TORCS was launched
+ *      with (SRL_BRIDGE_TOKEN); sent first in every race, from that race's socket. The client
+ *      accepts datagrams only from the address that sent it, so no other local process can pose
+ *      as the bridge.
  * OBS  (bridge -> Python): header, flags (u32), n_track (u16), n_lookahead (u16), image_bytes (u32),
  *      n_track + n_lookahead + SRL_OBS_FIXED_FLOATS float32 values, then image_bytes bytes of an
  *      optional camera image: side x side RGB bytes, top row first (0 bytes without a camera).
@@ -26,17 +30,20 @@
 
 #define SRL_MAGIC_OBS 0x4f4c5253u /* "SRLO" */
 #define SRL_MAGIC_CMD 0x434c5253u /* "SRLC" */
-#define SRL_VERSION 1
+#define SRL_VERSION 2
 
 #define SRL_KIND_OBS 1
 #define SRL_KIND_BYE 2
 #define SRL_KIND_ACT 3
 #define SRL_KIND_END 4
+#define SRL_KIND_HELLO 5
 
 #define SRL_HEADER_BYTES 16
 #define SRL_OBS_META_BYTES 12
 #define SRL_ACT_BYTES 28
 #define SRL_END_BYTES 20
+#define SRL_TOKEN_BYTES 16
+#define SRL_HELLO_BYTES (SRL_HEADER_BYTES + SRL_TOKEN_BYTES)
 
 /* OBS flags */
 #define SRL_FLAG_FIRST 1u        /* first observation of the episode (after the hidden prestart) */

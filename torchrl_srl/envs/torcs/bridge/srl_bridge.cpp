@@ -10,6 +10,7 @@
  *
  * Configuration comes from the environment of torcs-bin (set by torchrl_srl.envs.torcs):
  *   SRL_BRIDGE_ADDR        "127.0.0.1:PORT" of the client's UDP socket (loopback only)
+ *   SRL_BRIDGE_TOKEN       the launch's random token (hex), sent back in each race's HELLO
  *   SRL_BRIDGE_EPISODE     episode id of the next race; updated here when the client ends a race
  *   SRL_BRIDGE_FRAME_SKIP  robot periods (0.02 s) per env step
  *   SRL_BRIDGE_WATCHDOG_S  seconds without a reply after which the bridge exits TORCS
@@ -57,6 +58,7 @@ const char *const kModuleName = "srl_bridge";
 
 struct Config {
   sockaddr_in peer;
+  uint8_t token[SRL_TOKEN_BYTES];
   uint32_t episode;
   int frame_skip;
   int watchdog_ms;
@@ -137,6 +139,13 @@ void read_config(Config *cfg) {
   if (inet_pton(AF_INET, host, &cfg->peer.sin_addr) != 1 ||
       ntohl(cfg->peer.sin_addr.s_addr) >> 24 != 127)
     fail("SRL_BRIDGE_ADDR must be a loopback IPv4 address");
+  const char *token = need_env("SRL_BRIDGE_TOKEN");
+  if (strlen(token) != 2 * SRL_TOKEN_BYTES) fail("SRL_BRIDGE_TOKEN must be 32 hex digits");
+  for (int i = 0; i < SRL_TOKEN_BYTES; ++i) {
+    unsigned byte;
+    if (sscanf(token + 2 * i, "%2x", &byte) != 1) fail("SRL_BRIDGE_TOKEN must be 32 hex digits");
+    cfg->token[i] = (uint8_t)byte;
+  }
   cfg->episode = (uint32_t)strtoul(need_env("SRL_BRIDGE_EPISODE"), nullptr, 10);
   cfg->frame_skip = atoi(need_env("SRL_BRIDGE_FRAME_SKIP"));
   if (cfg->frame_skip < 1) fail("SRL_BRIDGE_FRAME_SKIP must be >= 1");
@@ -452,6 +461,12 @@ void rb_new_race(int, tCarElt *, tSituation *) {
   if (bind(b->sock, (sockaddr *)&local, sizeof(local)) < 0) fail("cannot bind 127.0.0.1");
   if (connect(b->sock, (sockaddr *)&b->cfg.peer, sizeof(b->cfg.peer)) < 0)
     fail("cannot connect to SRL_BRIDGE_ADDR");
+  // This race's socket has a port of its own: the token tells the client it is the bridge's.
+  uint8_t hello[SRL_HELLO_BYTES];
+  write_header(hello, SRL_MAGIC_OBS, SRL_KIND_HELLO, b->cfg.episode, 0);
+  memcpy(hello + SRL_HEADER_BYTES, b->cfg.token, SRL_TOKEN_BYTES);
+  if (send(b->sock, hello, sizeof(hello), 0) < 0 && errno != ECONNREFUSED)
+    fail("cannot send HELLO to the client");
   if (b->cfg.pixels) {
     camera_init(&b->camera);
     b->camera.timer_func(0, take_over_on_race_screen, 0);
