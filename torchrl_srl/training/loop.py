@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm.contrib.logging import logging_redirect_tqdm
@@ -46,10 +46,8 @@ from torchrl_srl.training.factory import (
 from torchrl_srl.training.interrupts import StopRequest
 from torchrl_srl.training.progress import Progress
 from torchrl_srl.training.resume import (
-    CONFIG_FILE,
     ResumableTensorboardLogger,
-    check_resumable,
-    saved_config,
+    prepare_run_dir,
     trim_records,
 )
 from torchrl_srl.training.validation import validate_config
@@ -103,14 +101,9 @@ def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
 
 def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
-    if cfg.resume:
-        run_dir = Path(cfg.resume)
-        check_resumable(saved_config(run_dir), cfg)
+    run_dir = Path(cfg.resume or run_dir)
     validate_config(cfg)
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    # Saved without ``resume``: the file describes the run, and a later resume starts from it.
-    OmegaConf.save(OmegaConf.merge(cfg, {"resume": None}), run_dir / CONFIG_FILE, resolve=True)
+    prepare_run_dir(cfg, run_dir)
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
 

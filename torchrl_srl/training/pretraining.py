@@ -29,7 +29,7 @@ from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import supported_terms
 from torchrl_srl.training.loop import train
-from torchrl_srl.training.resume import CONFIG_FILE, check_resumable, saved_config
+from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
 from torchrl_srl.training.validation import validate_config
 
 log = logging.getLogger(__name__)
@@ -49,10 +49,6 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             f"training/test tracks {[cfg.env.train_track, *cfg.env.test_tracks]}"
         )
     run_dir = Path(run_dir)
-    if cfg.resume:
-        check_resumable(saved_config(run_dir), cfg)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    OmegaConf.save(OmegaConf.merge(cfg, {"resume": None}), run_dir / CONFIG_FILE, resolve=True)
     online = OmegaConf.merge(
         cfg,
         {
@@ -61,6 +57,7 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         },
     )
     validate_config(online)  # fail before the first stage, not after it
+    prepare_run_dir(cfg, run_dir)
 
     # 1. The fixed dataset: what an rl controller experiences on the pre-training track.
     collect_dir = run_dir / "collect"

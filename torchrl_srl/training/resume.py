@@ -40,6 +40,17 @@ def saved_config(run_dir: str | os.PathLike) -> DictConfig:
     return OmegaConf.load(path)
 
 
+def prepare_run_dir(cfg: DictConfig, run_dir: Path) -> None:
+    """Check a resume (``cfg.resume``) against the run's saved config, then write ``cfg`` as the
+    run's ``config.yaml``: atomically, since a resume trusts it, and without ``resume``, so that it
+    describes the run."""
+    if cfg.resume:
+        check_resumable(saved_config(run_dir), cfg)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    described = OmegaConf.merge(cfg, {"resume": None})
+    atomic_write_text(run_dir / CONFIG_FILE, OmegaConf.to_yaml(described, resolve=True))
+
+
 def check_resumable(saved: DictConfig, cfg: DictConfig) -> None:
     """Raise ``ValueError`` when ``cfg`` changes a setting of ``saved`` that a resume may not.
 
