@@ -1,5 +1,6 @@
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -106,19 +107,15 @@ def test_a_run_killed_after_a_checkpoint_resumes_from_it_recording_each_episode_
     # The transitions collected before the kill are still the first ones in the replay.
     assert torch.equal(_replay_actions(killed_dir)[: len(saved_actions)], saved_actions)
 
+    # The episodes the killed process recorded after its checkpoint were dropped, and the resumed
+    # process went on as the uninterrupted run did: the same episodes, rewards and evaluations.
     episodes = _records(killed_dir, "episodes.jsonl")
     assert [e["episode"] for e in episodes] == list(range(len(episodes)))
-    # Up to the checkpoint the records are the uninterrupted run's; the episodes the killed
-    # process recorded after it were dropped, not kept beside their repetition.
-    kept = [e for e in before_kill if e["env_steps"] <= checkpoint_step]
-    assert episodes[: len(kept)] == _records(reference_dir, "episodes.jsonl")[: len(kept)]
-    assert episodes[len(kept)]["env_steps"] > checkpoint_step
-    steps = [e["env_steps"] for e in episodes]
-    assert steps == sorted(set(steps)) and steps[-1] <= TOTAL_STEPS
-    eval_steps = [e["env_steps"] for e in _records(killed_dir, "eval.jsonl")]
-    assert eval_steps == sorted(eval_steps) and eval_steps[-1] == TOTAL_STEPS
+    assert len(before_kill) > len([e for e in before_kill if e["env_steps"] <= checkpoint_step])
+    assert episodes == _records(reference_dir, "episodes.jsonl")
+    assert _records(killed_dir, "eval.jsonl") == _records(reference_dir, "eval.jsonl")
     tb_steps = _tensorboard_steps(killed_dir, "train/episode_mean_reward")
-    assert tb_steps == steps
+    assert tb_steps == [e["env_steps"] for e in episodes]
     assert (killed_dir / "model.pt").exists()
     assert OmegaConf.load(killed_dir / "config.yaml").total_steps == TOTAL_STEPS
     # Hydra's files went into the run directories, not a directory of their own.
@@ -240,3 +237,34 @@ def test_a_pretraining_run_resumes_its_stages_in_their_directories(smoke_config,
     assert (tmp_path / "collect" / "episodes.jsonl").read_text() == collected
     episodes = _records(tmp_path / "train", "episodes.jsonl")
     assert [e["episode"] for e in episodes] == list(range(len(episodes)))
+
+
+@pytest.mark.parametrize(
+    "recipe",
+    [
+        "rl_torcs",
+        pytest.param("alt_torcs", marks=pytest.mark.slow),
+        pytest.param("sim_torcs", marks=pytest.mark.slow),
+    ],
+)
+def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(recipe, smoke_config, tmp_path):
+    # Checkpoints at the first chunk past 300 steps and at the end (both kept).
+    cfg = smoke_config(recipe, "env.modalities=[track,car]", "total_steps=550")
+    reference = tmp_path / "reference"
+    train(cfg, run_dir=reference)
+    # As if killed after the checkpoint: its records and TensorBoard events go on past it.
+    cut = tmp_path / "cut"
+    shutil.copytree(reference, cut)
+    first, last = sorted((cut / "checkpoints").glob("step_*"))
+    shutil.rmtree(last)
+    (cut / "checkpoints" / "latest").write_text(first.name)
+    (cut / "model.pt").unlink()
+
+    train(OmegaConf.merge(OmegaConf.load(cut / "config.yaml"), {"resume": str(cut)}), cut)
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        assert _records(cut, name) == _records(reference, name), name
+    resumed, expected = _final_state(cut), _final_state(reference)
+    for name, value in expected["updater"]["model"].items():
+        assert torch.equal(resumed["updater"]["model"][name], value), name
+    assert torch.equal(resumed["rng"]["torch"], expected["rng"]["torch"])
+    assert (cut / "model.pt").exists()

@@ -36,7 +36,8 @@ from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
-from torchrl_srl.training.checkpoint import Checkpointer
+from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
+from torchrl_srl.training.env_rng import EnvGenerators
 from torchrl_srl.training.evaluation import BestParameters, Evaluator
 from torchrl_srl.training.factory import (
     available_modalities,
@@ -169,9 +170,10 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         next_eval=cfg.eval.interval_steps,
         next_checkpoint=cfg.checkpoint.interval_steps,
     )
+    env_rngs = EnvGenerators(env, evaluator.envs.values())
     checkpointer = Checkpointer(
         run_dir,
-        {"updater": updater, "schedule": schedule, "best": best},
+        {"updater": updater, "schedule": schedule, "best": best, "env_rngs": env_rngs},
         replay_buffer=replay_buffer,
         include_replay_buffer=cfg.checkpoint.include_replay_buffer,
     )
@@ -182,6 +184,9 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     logger = ResumableTensorboardLogger(
         run_dir / "tb", purge_step=counters["env_steps"] + 1 if cfg.resume else None
     )
+    # The collector's set-up draws from the global RNG (it probes the policy); an uninterrupted
+    # run made those draws at its start, so a resumed one goes on from the checkpoint's state.
+    rng_before_collector = rng_state()
     collector = Collector(
         env,
         explore,
@@ -195,6 +200,9 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         auto_register_policy_transforms=False,
     )
+    if cfg.resume:
+        set_rng_state(rng_before_collector)
+    env_rngs.collector_started()
     progress = Progress(
         total_steps=cfg.total_steps,
         done_steps=counters["env_steps"],
@@ -212,6 +220,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
                 remaining = cfg.total_steps - counters["env_steps"]
                 batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
                 collect_s = time.perf_counter() - collect_start
+                env_rngs.chunk_collected()
                 replay_buffer.extend(batch)
                 counters["env_steps"] += batch.numel()
                 step = counters["env_steps"]

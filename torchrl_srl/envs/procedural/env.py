@@ -194,6 +194,11 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         self.reward_spec = make_reward_spec(batch, device=dev)
         self.done_spec = make_done_spec(batch, device=dev)
 
+    @property
+    def episode_generator(self) -> torch.Generator:
+        """The generator episode starts are drawn from (a run's checkpoint keeps its state)."""
+        return self._generator
+
     # EnvBase --------------------------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:
         self._pending = None
