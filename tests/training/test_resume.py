@@ -263,6 +263,10 @@ def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(recipe, smoke_co
     train(OmegaConf.merge(OmegaConf.load(cut / "config.yaml"), {"resume": str(cut)}), cut)
     for name in ("episodes.jsonl", "eval.jsonl"):
         assert _records(cut, name) == _records(reference, name), name
+    # TensorBoard shows each episode once: the events the cut run had after its checkpoint are
+    # purged, their repetitions kept.
+    steps = [e["env_steps"] for e in _records(cut, "episodes.jsonl")]
+    assert _tensorboard_steps(cut, "train/episode_mean_reward") == steps
     resumed, expected = _final_state(cut), _final_state(reference)
     for name, value in expected["updater"]["model"].items():
         assert torch.equal(resumed["updater"]["model"][name], value), name
