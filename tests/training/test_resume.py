@@ -181,8 +181,9 @@ def test_trimming_drops_records_after_the_checkpoint_and_a_half_written_line(tmp
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_stops_the_run_with_a_checkpoint_and_the_resume_command(tmp_path, stop_signal):
+def test_sigterm_stops_the_run_with_a_checkpoint_and_the_resume_command(tmp_path):
+    # SIGINT takes the same path (test_interrupts.py).
+    stop_signal = signal.SIGTERM
     run_dir = tmp_path / "run"
     # No checkpoint by steps before the end: only the signal's checkpoint can be resumed from.
     args = [*OVERRIDES, "total_steps=3000", "checkpoint.interval_steps=10000"]

@@ -15,6 +15,7 @@ aggregates), ``checkpoints/`` and, at the end, ``model.pt`` (the final model's s
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import logging
@@ -212,68 +213,70 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     )
     checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
     log.info("run directory: %s", run_dir)
+    # Until `finally`: SIGINT/SIGTERM are requests to stop, log lines go through the bar.
+    interrupts = contextlib.ExitStack()
+    stop = interrupts.enter_context(StopRequest())
+    interrupts.enter_context(logging_redirect_tqdm())
     try:
-        with StopRequest() as stop, logging_redirect_tqdm():
+        collect_start = time.perf_counter()
+        unfinished = counters["env_steps"] < cfg.total_steps  # False: resuming a finished run
+        for batch in collector if unfinished else ():
+            remaining = cfg.total_steps - counters["env_steps"]
+            batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
+            collect_s = time.perf_counter() - collect_start
+            env_rngs.chunk_collected()
+            replay_buffer.extend(batch)
+            counters["env_steps"] += batch.numel()
+            step = counters["env_steps"]
+            records = _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
+            progress.collected(batch.numel(), [r["mean_reward"] for r in records])
+
+            update_start = time.perf_counter()
+            # Transitions count towards updates once the first buffer.min_size are stored, so
+            # the total is K * (total_steps - min_size) / k whatever the episode boundaries.
+            counted = step - max(cfg.buffer.min_size, step - batch.numel())
+            owed = schedule.updates_for(max(counted, 0))
+            metrics = {}
+            if owed:
+                if not counters["calibrated"]:
+                    _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step)
+                    counters["calibrated"] = True
+                metrics = updater.run(replay_buffer, owed, cfg.buffer.batch_size)
+            update_s = time.perf_counter() - update_start
+            for key, value in metrics.items():
+                logger.log_scalar(f"train/{key}", value, step=step)
+            logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
+            logger.log_scalar("time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step)
+            if owed and update_s > 0:
+                logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
+
+            finished = step >= cfg.total_steps
+            if step >= counters["next_eval"] or finished:
+                _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
+                progress.evaluated()
+                counters["next_eval"] = (
+                    step // cfg.eval.interval_steps + 1
+                ) * cfg.eval.interval_steps
+            # A chunk ends with whole episodes, updated on and evaluated: the safe point
+            # to stop at, and to checkpoint at by steps or by time.
+            if (
+                step >= counters["next_checkpoint"]
+                or finished
+                or stop.signal
+                or time.monotonic() >= checkpoint_due_s
+            ):
+                counters["next_checkpoint"] = (
+                    step // cfg.checkpoint.interval_steps + 1
+                ) * cfg.checkpoint.interval_steps
+                checkpointer.save(step, counters)
+                checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
+            if finished or stop.signal:
+                break
             collect_start = time.perf_counter()
-            unfinished = counters["env_steps"] < cfg.total_steps  # False: resuming a finished run
-            for batch in collector if unfinished else ():
-                remaining = cfg.total_steps - counters["env_steps"]
-                batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
-                collect_s = time.perf_counter() - collect_start
-                env_rngs.chunk_collected()
-                replay_buffer.extend(batch)
-                counters["env_steps"] += batch.numel()
-                step = counters["env_steps"]
-                records = _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
-                progress.collected(batch.numel(), [r["mean_reward"] for r in records])
-
-                update_start = time.perf_counter()
-                # Transitions count towards updates once the first buffer.min_size are stored,
-                # so the total is K * (total_steps - min_size) / k whatever the episode lengths.
-                counted = step - max(cfg.buffer.min_size, step - batch.numel())
-                owed = schedule.updates_for(max(counted, 0))
-                metrics = {}
-                if owed:
-                    if not counters["calibrated"]:
-                        _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step)
-                        counters["calibrated"] = True
-                    metrics = updater.run(replay_buffer, owed, cfg.buffer.batch_size)
-                update_s = time.perf_counter() - update_start
-                for key, value in metrics.items():
-                    logger.log_scalar(f"train/{key}", value, step=step)
-                logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
-                logger.log_scalar(
-                    "time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step
-                )
-                if owed and update_s > 0:
-                    logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
-
-                finished = step >= cfg.total_steps
-                if step >= counters["next_eval"] or finished:
-                    _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
-                    progress.evaluated()
-                    counters["next_eval"] = (
-                        step // cfg.eval.interval_steps + 1
-                    ) * cfg.eval.interval_steps
-                # A chunk ends with whole episodes, updated on and evaluated: the safe point
-                # to stop at, and to checkpoint at by steps or by time.
-                if (
-                    step >= counters["next_checkpoint"]
-                    or finished
-                    or stop.signal
-                    or time.monotonic() >= checkpoint_due_s
-                ):
-                    counters["next_checkpoint"] = (
-                        step // cfg.checkpoint.interval_steps + 1
-                    ) * cfg.checkpoint.interval_steps
-                    checkpointer.save(step, counters)
-                    checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
-                if finished or stop.signal:
-                    break
-                collect_start = time.perf_counter()
         if stop.signal is None:
             torch.save(model.state_dict(), run_dir / "model.pt")
     finally:
+        interrupts.close()
         progress.close()
         logger.experiment.flush()
         collector.shutdown()
