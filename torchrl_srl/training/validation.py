@@ -32,8 +32,10 @@ def validate_config(cfg: DictConfig) -> None:
         "srl.alt_phase_updates",
     ):
         _expect(cfg, key, _is_int(_get(cfg, key)) and _get(cfg, key) >= 1, "a positive int")
-    for key in ("seed", "eval.diagnostics_samples"):
-        _expect(cfg, key, _is_int(_get(cfg, key)) and _get(cfg, key) >= 0, "a non-negative int")
+    _expect(cfg, "seed", _is_int(cfg.seed) and cfg.seed >= 0, "a non-negative int")
+    samples = cfg.eval.diagnostics_samples
+    if not _is_int(samples) or samples < 0:
+        raise ValueError(f"eval.diagnostics_samples must be an int >= 0, got {samples!r}")
     _expect(
         cfg,
         "collector.init_random_steps",
