@@ -32,7 +32,6 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
-from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
