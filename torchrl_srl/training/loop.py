@@ -15,6 +15,7 @@ aggregates), ``checkpoints/`` and, at the end, ``model.pt`` (the final model's s
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import logging
@@ -24,76 +25,38 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.record.loggers import TensorboardLogger
-from tqdm import tqdm
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
-from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
-from torchrl_srl.training.checkpoint import Checkpointer
+from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
+from torchrl_srl.training.env_rng import EnvGenerators
 from torchrl_srl.training.evaluation import BestParameters, Evaluator
 from torchrl_srl.training.factory import (
     available_modalities,
     make_env,
     make_exploration_policy,
 )
+from torchrl_srl.training.interrupts import StopRequest
+from torchrl_srl.training.progress import Progress
+from torchrl_srl.training.resume import (
+    ResumableTensorboardLogger,
+    prepare_run_dir,
+    trim_records,
+)
+from torchrl_srl.training.validation import validate_config
 
 log = logging.getLogger(__name__)
 
 #: Policy outputs the collector writes; stale as soon as the networks change, so not stored.
 _POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value")
-
-
-def validate_config(cfg: DictConfig) -> None:
-    """Fail fast, naming the bad value, before anything is built or collected."""
-    METHODS.get(cfg.method, online=True)
-    positive_ints = {
-        "total_steps": cfg.total_steps,
-        "threads": cfg.threads,
-        "buffer.capacity": cfg.buffer.capacity,
-        "buffer.batch_size": cfg.buffer.batch_size,
-        "eval.interval_steps": cfg.eval.interval_steps,
-        "eval.steps": cfg.eval.steps,
-        "checkpoint.interval_steps": cfg.checkpoint.interval_steps,
-    }
-    for name, value in positive_ints.items():
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a positive int, got {value!r}")
-    samples = cfg.eval.diagnostics_samples
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-        raise ValueError(f"eval.diagnostics_samples must be an int >= 0, got {samples!r}")
-    reuse = cfg.buffer.sample_reuse
-    if isinstance(reuse, bool) or not isinstance(reuse, int | float) or not reuse > 0:
-        raise ValueError(f"buffer.sample_reuse must be a positive number, got {reuse!r}")
-    scale = cfg.rl.reward_scale
-    if isinstance(scale, bool) or not isinstance(scale, int | float) or not scale > 0:
-        raise ValueError(f"rl.reward_scale must be a positive number, got {scale!r}")
-    if cfg.buffer.min_size < cfg.buffer.batch_size:
-        raise ValueError(
-            f"buffer.min_size ({cfg.buffer.min_size}) must be >= buffer.batch_size "
-            f"({cfg.buffer.batch_size})"
-        )
-    for name in ("coefs", "qfix_coef"):
-        value = cfg.srl[name]
-        if isinstance(value, str) and value != "auto":
-            raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
-    if cfg.init.fixed_representation and cfg.method != "rl":
-        raise ValueError(
-            f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
-            f"got method {cfg.method!r}"
-        )
-    if cfg.env.train_track in cfg.env.test_tracks:
-        raise ValueError(
-            f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
-            f"{list(cfg.env.test_tracks)}: the protocol tests on tracks the agent never saw"
-        )
 
 
 def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
@@ -139,17 +102,9 @@ def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
 
 def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
-    if cfg.resume:
-        run_dir = Path(cfg.resume)
-        saved = run_dir / "config.yaml"
-        if not saved.exists():
-            raise FileNotFoundError(f"resume={cfg.resume!r}: no config.yaml in that run directory")
-        cfg = OmegaConf.load(saved)
-        log.info("resuming %s with its saved config", run_dir)
+    run_dir = Path(cfg.resume or run_dir)
     validate_config(cfg)
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    OmegaConf.save(cfg, run_dir / "config.yaml", resolve=True)
+    prepare_run_dir(cfg, run_dir)
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
 
@@ -216,17 +171,23 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         next_eval=cfg.eval.interval_steps,
         next_checkpoint=cfg.checkpoint.interval_steps,
     )
+    env_rngs = EnvGenerators(env, evaluator.envs.values())
     checkpointer = Checkpointer(
         run_dir,
-        {"updater": updater, "schedule": schedule, "best": best},
+        {"updater": updater, "schedule": schedule, "best": best, "env_rngs": env_rngs},
         replay_buffer=replay_buffer,
         include_replay_buffer=cfg.checkpoint.include_replay_buffer,
     )
     if cfg.resume:
-        counters.update(checkpointer.load())
+        counters.update(_restore(checkpointer, cfg, run_dir))
         log.info("resumed at %d env steps, %d updates", counters["env_steps"], updater.num_updates)
-
-    logger = TensorboardLogger(exp_name="", log_dir=str(run_dir / "tb"))
+    # Events of an earlier process after the checkpoint are hidden: this one logs them again.
+    logger = ResumableTensorboardLogger(
+        run_dir / "tb", purge_step=counters["env_steps"] + 1 if cfg.resume else None
+    )
+    # The collector's set-up draws from the global RNG (it probes the policy); an uninterrupted
+    # run made those draws at its start, so a resumed one goes on from the checkpoint's state.
+    rng_before_collector = rng_state()
     collector = Collector(
         env,
         explore,
@@ -243,24 +204,35 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         # itself rather than a copy of it cast to another device, which the updates would miss.
         device=cfg.device,
     )
-    progress = tqdm(
-        total=cfg.total_steps,
-        initial=counters["env_steps"],
-        unit="step",
-        disable=not cfg.logger.progress_bar,
-        dynamic_ncols=True,
+    if cfg.resume:
+        set_rng_state(rng_before_collector)
+    env_rngs.collector_started()
+    progress = Progress(
+        total_steps=cfg.total_steps,
+        done_steps=counters["env_steps"],
+        eval_interval=cfg.eval.interval_steps,
+        steps_per_eval=cfg.eval.steps * len(cfg.env.test_tracks),
+        enabled=cfg.logger.progress_bar,
     )
+    checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
+    log.info("run directory: %s", run_dir)
+    # Until `finally`: SIGINT/SIGTERM are requests to stop, log lines go through the bar.
+    interrupts = contextlib.ExitStack()
+    stop = interrupts.enter_context(StopRequest())
+    interrupts.enter_context(logging_redirect_tqdm())
     try:
         collect_start = time.perf_counter()
-        for batch in collector:
+        unfinished = counters["env_steps"] < cfg.total_steps  # False: resuming a finished run
+        for batch in collector if unfinished else ():
             remaining = cfg.total_steps - counters["env_steps"]
             batch = batch[:remaining].exclude(*_POLICY_OUTPUTS)
             collect_s = time.perf_counter() - collect_start
+            env_rngs.chunk_collected()
             replay_buffer.extend(batch)
             counters["env_steps"] += batch.numel()
-            progress.update(batch.numel())
             step = counters["env_steps"]
-            _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
+            records = _log_episodes(batch, cfg, counters, best, model, logger, run_dir)
+            progress.collected(batch.numel(), [r["mean_reward"] for r in records])
 
             update_start = time.perf_counter()
             # Transitions count towards updates once the first buffer.min_size are stored, so
@@ -281,25 +253,63 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             if owed and update_s > 0:
                 logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
 
-            if step >= counters["next_eval"] or step >= cfg.total_steps:
+            finished = step >= cfg.total_steps
+            if step >= counters["next_eval"] or finished:
                 _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
+                progress.evaluated()
                 counters["next_eval"] = (
                     step // cfg.eval.interval_steps + 1
                 ) * cfg.eval.interval_steps
-            if step >= counters["next_checkpoint"] or step >= cfg.total_steps:
+            # A chunk ends with whole episodes, updated on and evaluated: the safe point
+            # to stop at, and to checkpoint at by steps or by time.
+            if (
+                step >= counters["next_checkpoint"]
+                or finished
+                or stop.signal
+                or time.monotonic() >= checkpoint_due_s
+            ):
                 counters["next_checkpoint"] = (
                     step // cfg.checkpoint.interval_steps + 1
                 ) * cfg.checkpoint.interval_steps
                 checkpointer.save(step, counters)
-            if step >= cfg.total_steps:
+                checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
+            if finished or stop.signal:
                 break
             collect_start = time.perf_counter()
-        torch.save(model.state_dict(), run_dir / "model.pt")
+        if stop.signal is None:
+            torch.save(model.state_dict(), run_dir / "model.pt")
     finally:
+        interrupts.close()
         progress.close()
+        logger.experiment.flush()
         collector.shutdown()
         evaluator.close()
-    return {**counters, "num_updates": updater.num_updates, "run_dir": str(run_dir)}
+    stopped_by = stop.signal.name if stop.signal is not None else None
+    return {
+        **counters,
+        "num_updates": updater.num_updates,
+        "run_dir": str(run_dir),
+        "stopped_by": stopped_by,
+    }
+
+
+def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+    """Load the latest checkpoint (if any) and cut the records back to it; its counters."""
+    if checkpointer.latest() is None:
+        log.warning("%s has no checkpoint yet: the run starts over", run_dir)
+        trim_records(run_dir, 0)
+        return {}
+    counters = checkpointer.load()
+    if cfg.total_steps < counters["env_steps"]:
+        raise ValueError(
+            f"total_steps={cfg.total_steps} is below the {counters['env_steps']} env steps "
+            f"the run's checkpoint has already collected"
+        )
+    trim_records(run_dir, counters["env_steps"])
+    if cfg.total_steps > counters["env_steps"]:
+        # An extended run's earlier final model is not final any more.
+        (run_dir / "model.pt").unlink(missing_ok=True)
+    return counters
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:
@@ -323,7 +333,8 @@ def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> N
         logger.log_scalar("calibration/c_qfix", qfix_coef, step=step)
 
 
-def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
+def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> list[dict[str, Any]]:
+    """Record the chunk's complete episodes (file, TensorBoard, best parameters); returns them."""
     records = _episode_records(batch, counters["env_steps"])
     with open(run_dir / "episodes.jsonl", "a") as f:
         for record in records:
@@ -340,6 +351,7 @@ def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> None:
             logger.log_scalar("train/episode_mean_reward", record["mean_reward"], step=step)
             logger.log_scalar("train/episode_reward", record["total_reward"], step=step)
             logger.log_scalar("train/episode_length", record["length"], step=step)
+    return records
 
 
 def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
