@@ -11,6 +11,7 @@ pretrain:
   collect_steps: 20000     # ours: one replay buffer (appendix capacity 2 * 10^4) of rl experience
   objective: srl_rl        # §V: pre-train with the SRL objectives (srl) or with them plus RL (srl_rl)
   sample_reuse: 16         # appendix K, applied to the fixed dataset
+  dataset: null            # a collection directory shared by several runs (fig6); null: <run>/collect
 hydra:
   run:
     dir: runs/pretrain_torcs/${now:%Y-%m-%d}/${now:%H-%M-%S}

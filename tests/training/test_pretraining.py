@@ -1,3 +1,5 @@
+import json
+
 import pytest
 import torch
 
@@ -53,3 +55,23 @@ def test_pretraining_with_rl_loss_then_alt_runs(smoke_config, tmp_path):
 def test_bad_pretraining_settings_are_named(override, named, smoke_config, tmp_path):
     with pytest.raises(ValueError, match=named):
         pretrain_and_train(smoke_config("pretrain_torcs", override), run_dir=tmp_path)
+
+
+def test_pretraining_calibrates_the_coefficients_when_auto(smoke_config, tmp_path):
+    # With every c_i = 1 the auto-encoders' gradients dominate the embedding (§III-A's rule
+    # makes the weighted terms' embedding-gradient norms equal instead).
+    cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=fixed", "pretrain.objective=srl")
+    assert cfg.srl.coefs == "auto"
+    pretrain_and_train(cfg, run_dir=tmp_path)
+    chosen = json.loads((tmp_path / "pretrain" / "coefs.json").read_text())
+    assert set(chosen) == {t for t in cfg.srl.terms if t != "autoencoding_pixels"}
+    assert all(value > 0 for value in chosen.values())
+    assert len({round(value, 6) for value in chosen.values()}) > 1  # not all left at 1
+
+
+def test_a_shared_dataset_is_collected_in_its_own_directory(smoke_config, tmp_path):
+    shared, run = tmp_path / "dataset", tmp_path / "run"
+    cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=fixed", f"pretrain.dataset={shared}")
+    pretrain_and_train(cfg, run_dir=run)
+    assert (shared / "model.pt").exists() and (run / "train" / "model.pt").exists()
+    assert not (run / "collect").exists()

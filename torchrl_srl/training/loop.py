@@ -170,7 +170,8 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
         log.info("initialised the model from %s", cfg.init.model)
     terms = [] if cfg.method == "rl" else supported_terms(cfg.srl.terms, model)
-    coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
+    # rl trains no SRL term: a c_i table (shared by a grid's runs) has nothing to weigh.
+    coefs = None if isinstance(cfg.srl.coefs, str) or not terms else dict(cfg.srl.coefs)
     qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
     updater = Updater(
         model,

@@ -2,12 +2,14 @@
 
 Three stages, each in its own sub-directory of the run directory:
 
-1. ``collect/``: an ``rl`` controller learns on the pre-training track for
-   ``pretrain.collect_steps`` env steps; the transitions it experienced (its replay buffer) are
-   the fixed dataset.
+1. ``collect/`` (or ``pretrain.dataset``, a directory several runs share): an ``rl``
+   controller learns on the pre-training track for ``pretrain.collect_steps`` env steps; the
+   transitions it experienced (its replay buffer) are the fixed dataset.
 2. ``pretrain/``: the model is re-initialised and trained on that dataset alone, with the SRL
    objectives (``pretrain.objective=srl``) or the SRL objectives plus the RL loss (eq. 9,
-   ``srl_rl``), for K * N / k updates; writes ``pretrain/model.pt``.
+   ``srl_rl``), for K * N / k updates; with ``srl.coefs=auto`` the c_i are first calibrated
+   on the dataset (§III-A, as an on-line run does at its first update) and written to
+   ``pretrain/coefs.json``; writes ``pretrain/model.pt``.
 3. ``train/``: on-line learning on the training track from the pre-trained model with
    ``method`` ``rl`` or ``alt``, or ``fixed`` (the representation frozen: only the RL decoder,
    the Q head, learns), evaluated on the test tracks as usual.
@@ -15,7 +17,9 @@ Three stages, each in its own sub-directory of the run directory:
 
 from __future__ import annotations
 
+import json
 import logging
+import os
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +31,7 @@ from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import supported_terms
+from torchrl_srl.objectives import calibrate_coefficients, supported_terms
 from torchrl_srl.training.loop import train, validate_config
 
 log = logging.getLogger(__name__)
@@ -57,7 +61,21 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     validate_config(online)  # fail before the first stage, not after it
 
     # 1. The fixed dataset: what an rl controller experiences on the pre-training track.
-    collect_dir = run_dir / "collect"
+    collect_dir = Path(cfg.pretrain.dataset) if cfg.pretrain.dataset else run_dir / "collect"
+    dataset = collect_dataset(cfg, collect_dir)
+
+    # 2. Pre-training on the dataset alone.
+    pretrain_dir = run_dir / "pretrain"
+    if not (pretrain_dir / "model.pt").exists():
+        _pretrain(cfg, dataset, pretrain_dir)
+
+    # 3. On-line learning from the pre-trained model.
+    online = OmegaConf.merge(online, {"init": {"model": str(pretrain_dir / "model.pt")}})
+    return train(_stage(online, run_dir / "train"), run_dir=run_dir / "train")
+
+
+def collect_dataset(cfg: DictConfig, collect_dir: Path) -> TensorDictReplayBuffer:
+    """Stage 1 into ``collect_dir`` (reused when finished; continued with ``resume``)."""
     collect = OmegaConf.merge(
         cfg,
         {
@@ -68,12 +86,19 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         },
     )
     if not (collect_dir / "model.pt").exists():  # a re-run reuses a finished collection
-        train(collect, run_dir=collect_dir)
+        train(_stage(collect, collect_dir), run_dir=collect_dir)
     dataset = _load_dataset(collect_dir, collect.buffer.capacity)
     log.info("pre-training dataset: %d transitions from %s", len(dataset), cfg.pretrain.track)
+    return dataset
 
-    # 2. Pre-training on the dataset alone.
-    pretrain_dir = run_dir / "pretrain"
+
+def _stage(cfg: DictConfig, stage_dir: Path) -> DictConfig:
+    """A stage's config: in its own directory, continued there when the run is resumed."""
+    resume = str(stage_dir) if cfg.resume and (stage_dir / "config.yaml").exists() else None
+    return OmegaConf.merge(cfg, {"run_dir": str(stage_dir), "resume": resume})
+
+
+def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Path) -> None:
     pretrain_dir.mkdir(parents=True, exist_ok=True)
     stored = dataset.storage[0].keys()
     modalities = tuple(m for m in cfg.env.modalities if m in stored)
@@ -95,13 +120,20 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
         len(dataset)
     )
+    if cfg.srl.coefs == "auto" and updater.sim_loss.terms:
+        # The loss this objective trains: without an RL term the reference is the SRL norms'
+        # median (calibrate_coefficients), so the pixel auto-encoder no longer dominates.
+        loss = updater.srl_only_loss if cfg.pretrain.objective == "srl" else updater.sim_loss
+        batches = [updater.sample(dataset, cfg.buffer.batch_size) for _ in range(8)]
+        chosen = calibrate_coefficients(loss, batches, printer=log.info)
+        updater.set_coefs(chosen)
+        (pretrain_dir / "coefs.json").write_text(json.dumps(chosen, indent=1, sort_keys=True))
     metrics = updater.run(dataset, num_updates, cfg.buffer.batch_size)
     log.info("pre-trained %d updates: %s", num_updates, metrics)
-    torch.save(model.state_dict(), pretrain_dir / "model.pt")
-
-    # 3. On-line learning from the pre-trained model.
-    online = OmegaConf.merge(online, {"init": {"model": str(pretrain_dir / "model.pt")}})
-    return train(online, run_dir=run_dir / "train")
+    # Written under another name, then renamed: model.pt marks the stage as finished.
+    partial = pretrain_dir / "model.pt.partial"
+    torch.save(model.state_dict(), partial)
+    os.replace(partial, pretrain_dir / "model.pt")
 
 
 def _load_dataset(collect_dir: Path, capacity: int) -> TensorDictReplayBuffer:

@@ -1,0 +1,13 @@
+# Fig. 4 (§V "Experience reuse"): sample reuse K = 8, 16, 32 for rl and alt. K = 16 is the
+# appendix value, i.e. fig3's runs, which this grid shares instead of running them again.
+name: fig4
+figure: fig4
+coefs: procedural
+variants:
+  rl_k8: {recipe: rl_torcs, overrides: [buffer.sample_reuse=8]}
+  rl: {from: fig3}
+  rl_k32: {recipe: rl_torcs, overrides: [buffer.sample_reuse=32]}
+  alt_k8: {recipe: alt_torcs, overrides: [buffer.sample_reuse=8]}
+  alt: {from: fig3}
+  alt_k32: {recipe: alt_torcs, overrides: [buffer.sample_reuse=32]}
+compare: [[rl_k32, rl], [rl, rl_k8], [alt_k32, alt], [alt, alt_k8], [alt_k32, rl_k32]]

@@ -1,0 +1,20 @@
+# python recipes/reproduce.py experiment=<name> budget=<smoke|short|full> [seeds=N] [hydra/launcher=...]
+defaults:
+  - experiment: fig3       # recipes/config/experiment/<name>.yaml
+  - budget: short          # passed to every run as budget=<name>; part of the folder name
+  - _self_
+
+seeds: 2                   # §IV: "two trials per training track" (8 train, 24 test runs a variant)
+results_root: results      # runs go to <results_root>/<experiment>-<budget>/<variant>/<track>/seed<N>
+variants: null             # a list of the experiment's variants to run only those; null: all
+train_tracks: null         # a list of track1..track4 to train on only those; null: all four
+run_id: null               # set by reproduce for each job it launches: the run that job makes
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: ${results_root}/${experiment.name}-${hydra:runtime.choices.budget}/launches/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:                   # each job's log: launches/<date_time>/<job number>/
+    dir: ${hydra.run.dir}
+    subdir: ${hydra.job.num}

@@ -1,0 +1,34 @@
+"""Reproduce one of the paper's grids: every run of the experiment that is not complete yet.
+
+    python recipes/reproduce.py experiment=fig3 budget=short              # runs one at a time
+    python recipes/reproduce.py experiment=fig3 budget=short hydra/launcher=joblib  # one per core
+    python recipes/reproduce.py experiment=fig5 budget=full hydra/launcher=submitit_slurm \\
+        hydra.launcher.partition=<partition> hydra.launcher.timeout_min=1440
+    python recipes/reproduce.py experiment=fig4 seeds=1 results_root=/data/srl
+
+Runs go to <results_root>/<experiment>-<budget>/ (a variant shared with another experiment runs
+in that one's folder). Launching again skips complete runs and resumes killed ones. The
+figures and Table I come from ``python -m torchrl_srl.experiments.report <folder>``.
+"""
+
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from torchrl_srl.experiments.launch import launch_pending, run_one
+
+CONFIG_DIR = Path(__file__).resolve().parent / "config"
+
+
+def reproduce(cfg: DictConfig) -> None:
+    if cfg.run_id is None:
+        launch_pending(cfg, reproduce, CONFIG_DIR)
+    else:  # a job launched by launch_pending
+        run_one(cfg, CONFIG_DIR)
+
+
+main = hydra.main(config_path="config", config_name="reproduce", version_base="1.3")(reproduce)
+
+if __name__ == "__main__":
+    main()

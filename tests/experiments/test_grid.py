@@ -1,0 +1,77 @@
+import pytest
+
+from tests.experiments.conftest import CONFIG_DIR
+from torchrl_srl.experiments.grid import expand_grid, experiment_names, load_experiment
+
+
+def _grid(name, tmp_path, **kwargs):
+    experiment = load_experiment(CONFIG_DIR, name)
+    return expand_grid(
+        CONFIG_DIR, experiment, seeds=2, budget="short", results_root=tmp_path, **kwargs
+    )
+
+
+def test_the_papers_experiments_are_named_configs():
+    assert set(experiment_names(CONFIG_DIR)) >= {"fig3", "table1", "fig4", "fig5", "fig6", "csrl"}
+
+
+def test_fig3_is_each_variant_on_each_train_track_tested_on_the_other_three(tmp_path):
+    runs = _grid("fig3", tmp_path)
+    assert len(runs) == 4 * 4 * 2
+    alt = next(r for r in runs if r.run_id == "fig3-short/alt_noqfix/track2/seed1")
+    assert alt.recipe == "alt_torcs"
+    assert set(alt.overrides) >= {
+        "srl.qfix_coef=0",
+        "budget=short",
+        "env.train_track=track2",
+        "env.test_tracks=[track1,track3,track4]",
+        "seed=1",
+    }
+
+
+def test_shared_variants_are_the_same_run_in_the_owning_experiments_folder(tmp_path):
+    fig3 = {r.run_id: r for r in _grid("fig3", tmp_path)}
+    fig4 = _grid("fig4", tmp_path)
+    shared = [r for r in fig4 if r.variant in ("rl", "alt")]
+    assert len(shared) == 16 and all(fig3[r.run_id] == r for r in shared)
+    assert {r.run_id.split("/")[0] for r in fig4} == {"fig3-short", "fig4-short"}
+    table1 = _grid("table1", tmp_path)
+    assert all(r.run_id in fig3 for r in table1)
+
+
+def test_fig6_collects_one_dataset_first_and_every_run_reads_it(tmp_path):
+    runs = _grid("fig6", tmp_path)
+    dataset, rest = runs[0], runs[1:]
+    assert dataset.run_id == "fig6-short/dataset"
+    assert sum(r.variant == "dataset" for r in runs) == 1
+    pretrained = [r for r in rest if r.recipe == "pretrain_torcs"]
+    assert len(pretrained) == 6 * 4 * 2
+    assert all(f"pretrain.dataset='{tmp_path / dataset.run_id}'" in r.overrides for r in pretrained)
+    assert all(r.records_subdir == "train" for r in pretrained)
+
+
+def test_csrl_and_fig5_variants(tmp_path):
+    csrl = _grid("csrl", tmp_path)
+    assert {o for r in csrl for o in r.overrides if o.startswith("srl.srl_coef")} == {
+        "srl.srl_coef=0.25",
+        "srl.srl_coef=0.05",
+    }
+    fig5 = _grid("fig5", tmp_path, variants=["alt_no_temporal"], train_tracks=["track1"])
+    (terms,) = {o for r in fig5 for o in r.overrides if o.startswith("srl.terms")}
+    assert terms == "srl.terms=[autoencoding_pixels,autoencoding_track,reward_prediction]"
+
+
+@pytest.mark.parametrize(
+    ("call", "named"),
+    [
+        (lambda p: _grid("fig9", p), "unknown experiment 'fig9'.*'fig3'"),
+        (
+            lambda p: _grid("fig3", p, variants=["alt", "dqn"]),
+            "unknown variant 'dqn'.*'alt_noqfix'",
+        ),
+        (lambda p: _grid("fig3", p, train_tracks=["track7"]), "track7.*'track1'"),
+    ],
+)
+def test_unknown_names_list_the_known_ones(call, named, tmp_path):
+    with pytest.raises(ValueError, match=named):
+        call(tmp_path)

@@ -1,0 +1,93 @@
+import json
+import shutil
+
+import pytest
+from omegaconf import OmegaConf
+
+from tests.experiments.conftest import write_run
+from torchrl_srl.experiments.report import build_summary, main, write_report
+
+
+def test_report_writes_table_figure_and_summary_with_the_better_variant_ahead(results_folder):
+    paths = write_report(results_folder)
+    assert sorted(p.name for p in paths.values()) == ["fig3.png", "summary.json", "table1.md"]
+    assert paths["figure"].stat().st_size > 0
+    summary = json.loads(paths["summary"].read_text())
+    assert summary["final"]["alt"]["test"]["mean"] > summary["final"]["rl"]["test"]["mean"]
+    low, high = summary["final"]["alt"]["test"]["iqm_ci"]
+    assert low <= summary["final"]["alt"]["test"]["iqm"] <= high
+    assert len(summary["table1"]) == 16  # 4 x 4 pairs, diagonal included
+    assert all(row["best"] == "alt" and row["runner_up"] == "rl" for row in summary["table1"])
+    (comparison,) = summary["comparisons"]
+    assert comparison["test_pairs_won"] == 12 and comparison["train_tracks_won"] == 4
+    assert comparison["probability_of_improvement_test"] == 1.0
+    table = paths["table"].read_text()
+    assert "test performance of alt > rl on 12 of 12 (train, test) pairs" in table
+    # Each track's scale: 0 = mean first episode over its runs, 1 = its best episode.
+    assert summary["scales"]["track1"] == pytest.approx({"zero": 0.05, "one": 8.1})
+
+
+def test_report_is_byte_identical_on_the_same_records(results_folder, tmp_path):
+    copy = tmp_path / "copy" / results_folder.name
+    shutil.copytree(results_folder, copy)
+    write_report(results_folder)
+    write_report(copy)
+    for name in ("table1.md", "summary.json"):
+        assert (results_folder / name).read_bytes() == (copy / name).read_bytes()
+
+
+def test_diagnostics_are_aggregated_per_variant_and_train_or_test(results_folder):
+    paths = write_report(results_folder)
+    diagnostics = json.loads(paths["summary"].read_text())["diagnostics"]
+    assert diagnostics["alt"]["test"]["probe_r2/track_pos"]["mean"] == pytest.approx(0.5)
+    assert diagnostics["rl"]["test"]["probe_r2/track_pos"]["n"] == 8 * 3
+    assert "| alt | test | probe_r2/track_pos | 0.500 ± 0.000 |" in paths["table"].read_text()
+
+
+def test_a_missing_run_is_named(results_folder):
+    shutil.rmtree(results_folder / "alt" / "track3" / "seed1")
+    with pytest.raises(ValueError, match=r"missing or unfinished.*alt/track3/seed1"):
+        build_summary(results_folder)
+
+
+def test_an_unfinished_run_is_named(results_folder):
+    evaluations = results_folder / "rl" / "track2" / "seed0" / "eval.jsonl"
+    evaluations.write_text("".join(evaluations.read_text().splitlines(True)[:3]))
+    with pytest.raises(ValueError, match=r"rl/track2/seed0"):
+        build_summary(results_folder)
+
+
+def test_mixed_budgets_are_refused_naming_the_runs(results_folder):
+    run = results_folder / "alt" / "track1" / "seed0"
+    shutil.rmtree(run)
+    write_run(run, "track1", level=2.0, seed=0, total_steps=300)
+    with pytest.raises(ValueError, match=r"mixes budgets.*total_steps=300.*alt/track1/seed0"):
+        build_summary(results_folder)
+
+
+def test_a_run_without_its_first_episode_is_named(results_folder):
+    run = results_folder / "rl" / "track4" / "seed1"
+    shutil.rmtree(run)
+    write_run(run, "track4", level=1.0, seed=1, first_episode=False)
+    with pytest.raises(ValueError, match=r"first episode.*rl/track4/seed1"):
+        build_summary(results_folder)
+
+
+def test_the_command_line_names_a_folder_without_manifest(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert "experiment.yaml" in capsys.readouterr().err
+
+
+def test_runs_shared_with_another_experiment_are_read_from_its_folder(results_folder):
+    # fig4's K = 16 runs live in fig3's folder: the manifest points there.
+    other = results_folder.parent / "fig4-tiny"
+    other.mkdir()
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    for run in manifest.runs:
+        run.dir = f"../{results_folder.name}/{run.dir}"
+    manifest.experiment, manifest.figure = "fig4", "fig4"
+    OmegaConf.save(manifest, other / "experiment.yaml")
+    paths = write_report(other)
+    assert paths["figure"].name == "fig4.png"

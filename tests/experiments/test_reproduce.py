@@ -1,0 +1,86 @@
+"""recipes/reproduce.py end to end: a small grid through Hydra's launcher plugins, then the
+report on it. The runs are real recipe runs at a budget of a few seconds."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+# A budget this test adds to the config search path: the whole pipeline in a few seconds.
+TINY_BUDGET = """# @package _global_
+total_steps: 120
+collector: {init_random_steps: 40}
+buffer: {min_size: 32, sample_reuse: 1, capacity: 500}
+eval: {interval_steps: 60, steps: 10}
+checkpoint: {interval_steps: 60}
+env: {max_episode_steps: 60, modalities: [track, car]}
+rl: {target_update_interval: 20}
+srl: {alt_phase_updates: 8}
+pretrain: {collect_steps: 80, sample_reuse: 1}
+logger: {progress_bar: false}
+"""
+
+
+def _reproduce(tmp_path, *overrides):
+    (tmp_path / "config" / "budget").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "config" / "budget" / "tiny.yaml").write_text(TINY_BUDGET)
+    command = [
+        sys.executable,
+        "recipes/reproduce.py",
+        "budget=tiny",
+        f"results_root={tmp_path / 'results'}",
+        f"hydra.searchpath=[file://{tmp_path / 'config'}]",
+        *overrides,
+    ]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+
+
+def _report(folder):
+    command = [sys.executable, "-m", "torchrl_srl.experiments.report", str(folder)]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True)
+
+
+@pytest.mark.slow
+def test_a_grid_through_joblib_then_its_report_and_a_relaunch_skips_it(tmp_path):
+    grid = ("experiment=fig3", "variants=[rl]", "seeds=2", "hydra/launcher=joblib")
+    launched = _reproduce(tmp_path, *grid)
+    assert launched.returncode == 0, launched.stderr[-3000:]
+    folder = tmp_path / "results" / "fig3-tiny"
+    assert len(list(folder.glob("rl/track*/seed*/model.pt"))) == 8
+    reported = _report(folder)
+    assert reported.returncode == 0, reported.stderr[-3000:]
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["runs"] == 8 and summary["total_steps"] == 120
+    assert (folder / "fig3.png").exists() and (folder / "table1.md").exists()
+    again = _reproduce(tmp_path, *grid)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "8 runs, 8 complete, 0 to launch" in again.stdout + again.stderr
+
+
+@pytest.mark.slow
+def test_the_cluster_launcher_runs_the_same_jobs_with_submitits_local_executor(tmp_path):
+    launched = _reproduce(
+        tmp_path,
+        "experiment=fig3",
+        "variants=[sim]",
+        "train_tracks=[track1]",
+        "seeds=1",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=10",
+    )
+    assert launched.returncode == 0, launched.stderr[-3000:]
+    run = tmp_path / "results" / "fig3-tiny" / "sim" / "track1" / "seed0"
+    assert (run / "model.pt").exists()
+    assert "coefs" in (run / "config.yaml").read_text()
+
+
+def test_an_unknown_experiment_lists_the_known_ones(tmp_path):
+    launched = _reproduce(tmp_path, "experiment=fig9")
+    assert launched.returncode != 0
+    assert "fig9" in launched.stderr and "fig3" in launched.stderr and "fig6" in launched.stderr

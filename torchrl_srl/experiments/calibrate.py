@@ -1,0 +1,114 @@
+"""Choose the c_i once for every run of a grid (§IV) and write them as a committed table.
+
+    python -m torchrl_srl.experiments.calibrate                     # recipes/config/coefs/procedural.yaml
+    python -m torchrl_srl.experiments.calibrate --name torcs tracks=torcs
+
+For each train track of :data:`~torchrl_srl.experiments.grid.TRACK_POOL` (and each seed) it runs
+the ``alt`` recipe up to its first update, where the run calibrates by the paper's rule
+(``srl.coefs=auto``: each SRL term's embedding-gradient 2-norm equal to the RL term's, §III-A;
+``srl.qfix_coef=auto``: Q-fix's equal to the RL term's, §V), and reads the chosen values from
+its checkpoint. The table holds their geometric mean over those runs: the same early-learning
+measurement a single run makes, taken once for the whole grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import tempfile
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from torchrl_srl.experiments.grid import TRACK_POOL
+from torchrl_srl.training.checkpoint import Checkpointer
+from torchrl_srl.training.loop import train
+
+DEFAULT_CONFIG_DIR = Path("recipes/config")
+
+
+def calibrated_values(config_dir: Path, overrides: list[str], seeds: int) -> dict[str, float]:
+    """c_i per term and ``qfix_coef``: geometric means over the train tracks and seeds."""
+    logs: dict[str, list[float]] = {}
+    with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base="1.3"):
+        for seed in range(seeds):
+            for track in TRACK_POOL:
+                tests = ",".join(t for t in TRACK_POOL if t != track)
+                cfg = compose(
+                    config_name="alt_torcs",
+                    overrides=[
+                        f"env.train_track={track}",
+                        f"env.test_tracks=[{tests}]",
+                        f"seed={seed}",
+                        *overrides,
+                    ],
+                )
+                for name, value in _first_update_calibration(cfg).items():
+                    logs.setdefault(name, []).append(math.log(value))
+    return {name: math.exp(sum(values) / len(values)) for name, values in logs.items()}
+
+
+def _first_update_calibration(cfg) -> dict[str, float]:
+    """Run ``cfg`` until its first update (the calibration point); the values it chose."""
+    first_update = cfg.buffer.min_size + 1
+    cfg = OmegaConf.merge(
+        cfg,
+        {
+            "srl": {"coefs": "auto", "qfix_coef": "auto"},
+            "total_steps": first_update,
+            "eval": {"interval_steps": first_update, "steps": 1},
+            "checkpoint": {"interval_steps": first_update, "include_replay_buffer": False},
+            "logger": {"progress_bar": False},
+        },
+    )
+    with tempfile.TemporaryDirectory(prefix="calibrate-") as run_dir:
+        train(cfg, run_dir)
+        latest = Checkpointer(run_dir, {}).latest()
+        updater = torch.load(latest / "state.pt", weights_only=False)["updater"]
+    return {**updater["coefs"], "qfix_coef": updater["qfix_coef"]}
+
+
+def write_table(path: Path, values: dict[str, float], command: str) -> None:
+    def four_digits(value: float) -> float:
+        return float(f"{value:.4g}")
+
+    coefs = {name: four_digits(v) for name, v in sorted(values.items()) if name != "qfix_coef"}
+    table = OmegaConf.create(
+        {"srl": {"coefs": coefs, "qfix_coef": four_digits(values["qfix_coef"])}}
+    )
+    header = (
+        "# @package _global_\n"
+        "# c_i of eq. (9)/(10) and c_Qfix of eq. (10), chosen once for every run of a grid\n"
+        "# (§IV). Written by torchrl_srl.experiments.calibrate (its docstring: how), do not edit:\n"
+        f"#   {command}\n"
+        f"# on {datetime.date.today().isoformat()}.\n"
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(header + OmegaConf.to_yaml(table))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config-dir", type=Path, default=DEFAULT_CONFIG_DIR)
+    parser.add_argument("--name", default="procedural", help="table name: coefs/<name>.yaml")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds per train track")
+    parser.add_argument("overrides", nargs="*", help="recipe overrides, e.g. tracks=torcs")
+    args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error(f"--seeds must be >= 1, got {args.seeds}")
+    values = calibrated_values(args.config_dir, args.overrides, args.seeds)
+    path = args.config_dir / "coefs" / f"{args.name}.yaml"
+    command = " ".join(
+        ["python -m torchrl_srl.experiments.calibrate", f"--name {args.name}"]
+        + ([f"--seeds {args.seeds}"] if args.seeds != 1 else [])
+        + args.overrides
+    )
+    write_table(path, values, command)
+    print(f"wrote {path}:\n{path.read_text()}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""Named experiments (``recipes/config/experiment/<name>.yaml``) expanded into their runs.
+
+An experiment lists variants; each variant is a recipe config plus overrides, or ``from:
+<experiment>``, which names the run of the same variant in that experiment (fig4's K = 16 is
+fig3's ``rl``: the same config is never run twice). A grid is variant x train track x seed, each
+train track tested on the other three of :data:`TRACK_POOL` (§IV). A run's identity (the
+experiment that owns its variant, variant, train track, seed, budget) decides its directory::
+
+    <results_root>/<owner>-<budget>/<variant>/<train track>/seed<N>
+
+An experiment with ``shared_dataset: true`` (fig6) also has one collection run,
+``<owner>-<budget>/dataset``, that every pre-training run reads (``pretrain.dataset``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+#: §IV: "a pool of four tracks for training and testing"; train on one, test on the other three.
+TRACK_POOL = ("track1", "track2", "track3", "track4")
+#: The recipe whose runs are three stages (collect, pre-train, train), records under ``train/``.
+PRETRAIN_RECIPE = "pretrain_torcs"
+DATASET_ID = "dataset"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One plain recipe run of a grid.
+
+    ``run_id`` is the run's directory relative to the results root and the name a launched job
+    is given; ``overrides`` are the recipe overrides that make the run (``python
+    recipes/<recipe>.py <overrides>`` is the same run, apart from the shared c_i).
+    """
+
+    run_id: str
+    recipe: str
+    overrides: tuple[str, ...]
+    variant: str
+    train_track: str | None
+    seed: int
+
+    @property
+    def records_subdir(self) -> str:
+        """Where config.yaml, episodes.jsonl, eval.jsonl and model.pt of the run lie."""
+        return "train" if self.recipe == PRETRAIN_RECIPE and self.variant != DATASET_ID else ""
+
+
+def experiment_names(config_dir: Path) -> list[str]:
+    return sorted(p.stem for p in (config_dir / "experiment").glob("*.yaml"))
+
+
+def load_experiment(config_dir: Path, name: str) -> DictConfig:
+    """The experiment's yaml; an unknown name lists the known ones."""
+    path = config_dir / "experiment" / f"{name}.yaml"
+    if not path.exists():
+        raise ValueError(
+            f"unknown experiment {name!r}: expected one of {experiment_names(config_dir)}"
+        )
+    return OmegaConf.load(path)
+
+
+def resolve_variant(
+    config_dir: Path, experiment: DictConfig, variant: str
+) -> tuple[str, DictConfig]:
+    """(owning experiment, the variant's definition), following ``from:`` links."""
+    seen = []
+    while True:
+        if variant not in experiment.variants:
+            raise ValueError(
+                f"unknown variant {variant!r} of experiment {experiment.name!r}: expected one of "
+                f"{list(experiment.variants)}"
+            )
+        definition = experiment.variants[variant]
+        if "from" not in definition:
+            return experiment.name, definition
+        seen.append(experiment.name)
+        if definition["from"] in seen:
+            raise ValueError(f"variant {variant!r}: 'from' links loop through {seen}")
+        experiment = load_experiment(config_dir, definition["from"])
+
+
+def folder_name(experiment: str, budget: str) -> str:
+    return f"{experiment}-{budget}"
+
+
+def expand_grid(
+    config_dir: Path,
+    experiment: DictConfig,
+    *,
+    seeds: int,
+    budget: str,
+    results_root: Path,
+    variants: list[str] | None = None,
+    train_tracks: list[str] | None = None,
+) -> list[RunSpec]:
+    """Every run of ``experiment``, the shared dataset first.
+
+    ``variants`` and ``train_tracks`` restrict the grid to those (a partial grid; each train
+    track is still tested on the other three of the pool).
+
+    ``results_root`` only enters the overrides that name another run's directory (the shared
+    dataset); identities and ``run_id`` stay relative to it.
+    """
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"seeds must be a positive int, got {seeds!r}")
+    chosen = list(experiment.variants) if variants is None else list(variants)
+    tracks = list(TRACK_POOL) if train_tracks is None else list(train_tracks)
+    unknown = [t for t in tracks if t not in TRACK_POOL]
+    if unknown:
+        raise ValueError(f"unknown train tracks {unknown}: expected some of {list(TRACK_POOL)}")
+    runs: list[RunSpec] = []
+    for variant in chosen:
+        owner, definition = resolve_variant(config_dir, experiment, variant)
+        recipe = definition.recipe
+        overrides = [*definition.get("overrides", []), f"budget={budget}"]
+        if recipe == PRETRAIN_RECIPE:
+            dataset = dataset_spec(owner, budget)
+            if dataset not in runs:
+                runs.insert(0, dataset)
+            overrides.append(f"pretrain.dataset='{Path(results_root) / dataset.run_id}'")
+        for seed in range(seeds):
+            for train_track in tracks:
+                tests = ",".join(t for t in TRACK_POOL if t != train_track)
+                runs.append(
+                    RunSpec(
+                        run_id=f"{folder_name(owner, budget)}/{variant}/{train_track}/seed{seed}",
+                        recipe=recipe,
+                        overrides=(
+                            *overrides,
+                            f"env.train_track={train_track}",
+                            f"env.test_tracks=[{tests}]",
+                            f"seed={seed}",
+                        ),
+                        variant=variant,
+                        train_track=train_track,
+                        seed=seed,
+                    )
+                )
+    return runs
+
+
+def dataset_spec(owner: str, budget: str) -> RunSpec:
+    """The one collection run a pre-training grid shares (seed 0; the pretrain config's track)."""
+    return RunSpec(
+        run_id=f"{folder_name(owner, budget)}/{DATASET_ID}",
+        recipe=PRETRAIN_RECIPE,
+        overrides=(f"budget={budget}", "seed=0"),
+        variant=DATASET_ID,
+        train_track=None,
+        seed=0,
+    )

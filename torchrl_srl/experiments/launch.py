@@ -1,0 +1,151 @@
+"""Running a grid's pending runs through Hydra's configured launcher (``hydra/launcher=...``).
+
+:func:`launch_pending` runs in ``recipes/reproduce.py``'s main process: it expands the grid,
+writes the folder's manifest, and hands every run that is not complete to the launcher the way
+Hydra's own sweeper does (one job per run, each job the same app with ``run_id=<run>`` added),
+the shared dataset first. :func:`run_one` is what such a job does: the plain recipe run. Each
+run writes only its own directory and marks itself complete last (``model.pt``), so a launch
+killed at any point loses no finished run; launching again skips those and resumes the rest.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from pathlib import Path
+
+from hydra import compose
+from hydra._internal.callbacks import Callbacks
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.core.plugins import Plugins
+from hydra.core.utils import JobStatus
+from hydra.types import HydraContext
+from hydra.utils import to_absolute_path
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_srl.experiments.coefs import load_coefs_table, with_shared_coefs
+from torchrl_srl.experiments.grid import (
+    DATASET_ID,
+    PRETRAIN_RECIPE,
+    RunSpec,
+    expand_grid,
+    folder_name,
+)
+from torchrl_srl.experiments.manifest import write_manifest
+from torchrl_srl.experiments.status import RunState, job_overrides, run_state
+
+log = logging.getLogger(__name__)
+
+
+def grid_of(cfg: DictConfig, config_dir: Path) -> tuple[Path, str, list[RunSpec]]:
+    """(results root, budget name, runs) of a reproduce config."""
+    budget = HydraConfig.get().runtime.choices["budget"]
+    root = Path(to_absolute_path(cfg.results_root))
+    variants = None if cfg.variants is None else list(cfg.variants)
+    tracks = None if cfg.train_tracks is None else list(cfg.train_tracks)
+    runs = expand_grid(
+        config_dir,
+        cfg.experiment,
+        seeds=cfg.seeds,
+        budget=budget,
+        results_root=root,
+        variants=variants,
+        train_tracks=tracks,
+    )
+    return root, budget, runs
+
+
+def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -> None:
+    """Launch every run of the grid that is not complete; raises naming the runs that failed."""
+    root, budget, runs = grid_of(cfg, config_dir)
+    folder = root / folder_name(cfg.experiment.name, budget)
+    write_manifest(folder, root, cfg.experiment, runs, budget=budget, seeds=cfg.seeds)
+    pending = [run for run in runs if run_state(root, run) is not RunState.COMPLETE]
+    log.info(
+        "%s: %d runs, %d complete, %d to launch into %s",
+        folder.name,
+        len(runs),
+        len(runs) - len(pending),
+        len(pending),
+        root,
+    )
+    launcher = _configured_launcher(cfg, task_function)
+    # Each job composes this app again: its log directory must not take a new ${now:}.
+    task_overrides = [
+        *HydraConfig.get().overrides.task,
+        f"hydra.sweep.dir='{HydraConfig.get().runtime.output_dir}'",
+    ]
+    # The shared dataset must exist before any run that pre-trains on it starts.
+    stages = [
+        [run for run in pending if run.variant == DATASET_ID],
+        [run for run in pending if run.variant != DATASET_ID],
+    ]
+    failed: list[str] = []
+    launched = 0
+    for stage in stages:
+        if not stage:
+            continue
+        if failed:  # the dataset failed: the pre-training runs cannot start
+            failed.extend(run.run_id for run in stage)
+            break
+        results = launcher.launch(
+            [[*task_overrides, f"run_id={run.run_id}"] for run in stage],
+            initial_job_idx=launched,
+        )
+        launched += len(stage)
+        for run, result in zip(stage, results, strict=True):
+            if result.status is not JobStatus.COMPLETED:
+                log.error("run %s failed: %r", run.run_id, result._return_value)
+                failed.append(run.run_id)
+    if failed:
+        raise RuntimeError(
+            f"{len(failed)} of {len(pending)} launched runs failed: {failed} (their logs are "
+            f"under {HydraConfig.get().sweep.dir}); launch again to retry them"
+        )
+
+
+def _configured_launcher(cfg: DictConfig, task_function: Callable):
+    """The ``hydra/launcher`` of this app, set up as Hydra's BasicSweeper sets it up."""
+    hydra_cfg = HydraConfig.get()
+    master = OmegaConf.create(
+        {
+            **OmegaConf.to_container(cfg),
+            "hydra": OmegaConf.to_container(hydra_cfg),
+        }
+    )
+    master.hydra.sweep.dir = hydra_cfg.runtime.output_dir
+    context = HydraContext(
+        config_loader=GlobalHydra.instance().config_loader(), callbacks=Callbacks(master)
+    )
+    return Plugins.instance().instantiate_launcher(
+        hydra_context=context, task_function=task_function, config=master
+    )
+
+
+def run_one(cfg: DictConfig, config_dir: Path) -> None:
+    """The job for ``cfg.run_id``: its recipe run, with the experiment's shared c_i."""
+    root, _, runs = grid_of(cfg, config_dir)
+    by_id = {run.run_id: run for run in runs}
+    if cfg.run_id not in by_id:
+        raise ValueError(f"run_id {cfg.run_id!r} is not a run of this grid: {sorted(by_id)}")
+    spec = by_id[cfg.run_id]
+    # The recipe sees the config groups this app sees (a hydra.searchpath adds budgets).
+    searchpath = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
+    run_cfg = compose(
+        config_name=spec.recipe,
+        overrides=[*job_overrides(root, spec), f"hydra.searchpath=[{searchpath}]"],
+    )
+    if cfg.experiment.coefs:
+        run_cfg = with_shared_coefs(run_cfg, load_coefs_table(config_dir, cfg.experiment.coefs))
+    run_dir = Path(run_cfg.run_dir)
+    # Imported here: the launching process never trains, and stays light to start.
+    from torchrl_srl.training.loop import train
+    from torchrl_srl.training.pretraining import collect_dataset, pretrain_and_train
+
+    if spec.variant == DATASET_ID:
+        collect_dataset(run_cfg, run_dir)
+    elif spec.recipe == PRETRAIN_RECIPE:
+        pretrain_and_train(run_cfg, run_dir)
+    else:
+        train(run_cfg, run_dir)

@@ -1,0 +1,93 @@
+"""Reading a results folder's small records, refusing folders that cannot be aggregated.
+
+Only each run's ``config.yaml``, ``episodes.jsonl`` and ``eval.jsonl`` are read (no model, no
+checkpoint), so a folder of records can be committed and reported anywhere. A folder is refused,
+naming the runs, when runs of its manifest are missing or unfinished (no evaluation at the
+run's last step), when its runs ran different budgets, or when a run has no first episode (the 0
+of the paper's scale).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from torchrl_srl.experiments.manifest import read_manifest
+
+
+@dataclass(frozen=True)
+class RunRecords:
+    variant: str
+    train_track: str
+    seed: int
+    name: str  # the run's directory relative to the folder: its name in messages
+    total_steps: int
+    eval_interval_steps: int
+    test_tracks: tuple[str, ...]
+    episodes: tuple[dict, ...]
+    evaluations: tuple[dict, ...]
+
+
+def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
+    """The folder's manifest and the records of every run it lists, validated."""
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    runs, missing = [], []
+    for entry in manifest.runs:
+        run = _load_run(folder, entry)
+        if run is None:
+            missing.append(entry.dir)
+        else:
+            runs.append(run)
+    if missing:
+        raise ValueError(
+            f"{folder}: {len(missing)} of {len(manifest.runs)} runs are missing or unfinished "
+            f"(no evaluation at their last step): {missing}; launch "
+            f"recipes/reproduce.py experiment={manifest.experiment} budget={manifest.budget} "
+            f"seeds={manifest.seeds} to finish them"
+        )
+    budgets: dict[tuple[int, int], list[str]] = {}
+    for run in runs:
+        budgets.setdefault((run.total_steps, run.eval_interval_steps), []).append(run.name)
+    if len(budgets) > 1:
+        described = {
+            f"total_steps={steps}, eval.interval_steps={interval}": names
+            for (steps, interval), names in sorted(budgets.items())
+        }
+        raise ValueError(f"{folder} mixes budgets; runs per budget: {described}")
+    without_first = [r.name for r in runs if not any(e["episode"] == 0 for e in r.episodes)]
+    if without_first:
+        raise ValueError(
+            f"runs without their first episode (episode 0, the 0 of the normalised scale): "
+            f"{without_first}"
+        )
+    return manifest, runs
+
+
+def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
+    run_dir = folder / entry.dir
+    paths = [run_dir / name for name in ("config.yaml", "episodes.jsonl", "eval.jsonl")]
+    if not all(path.exists() for path in paths):
+        return None
+    config = OmegaConf.load(paths[0])
+    evaluations = tuple(_read_jsonl(paths[2]))
+    if not any(e["env_steps"] >= config.total_steps for e in evaluations):
+        return None
+    return RunRecords(
+        variant=entry.variant,
+        train_track=entry.train_track,
+        seed=entry.seed,
+        name=entry.dir,
+        total_steps=config.total_steps,
+        eval_interval_steps=config.eval.interval_steps,
+        test_tracks=tuple(config.env.test_tracks),
+        episodes=tuple(_read_jsonl(paths[1])),
+        evaluations=evaluations,
+    )
+
+
+def _read_jsonl(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

@@ -1,0 +1,278 @@
+"""The figures, Table I and summary of a finished grid.
+
+    python -m torchrl_srl.experiments.report results/fig3-short
+
+writes into that folder ``table1.md`` (findings, Table I, final scores, diagnostics),
+``<figure>.png`` (training and test curves, e.g. ``fig3.png``) and ``summary.json`` (every
+number of both). Only the runs' small records are read (:mod:`.records`). Performance is the
+paper's normalised scale (§IV, :mod:`.curves`); each variant's final scores are given as the
+paper's mean ± half a std and as rliable's IQM with stratified-bootstrap 95% CIs; the finding
+lines compare the experiment's ``compare`` pairs. The same records give byte-identical
+``table1.md`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from torchrl_srl.experiments.curves import folder_scales, run_curves
+from torchrl_srl.experiments.figures import plot_curves
+from torchrl_srl.experiments.records import RunRecords, load_results
+from torchrl_srl.experiments.statistics import (
+    iqm_with_ci,
+    mean_half_std,
+    probability_of_improvement,
+)
+from torchrl_srl.experiments.table1 import best_per_pair, table1_markdown
+
+
+def build_summary(folder: Path) -> dict:
+    """Everything the report shows, as plain data."""
+    manifest, runs = load_results(folder)
+    scales = folder_scales(runs)
+    curves = {id(run): run_curves(run, scales) for run in runs}
+    variants = list(manifest.variants)
+    tracks = sorted({run.train_track for run in runs})
+    by_variant: dict[str, list[RunRecords]] = {v: [] for v in variants}
+    for run in runs:
+        by_variant[run.variant].append(run)
+
+    summary_curves, final, matrices = {}, {}, {}
+    pair_scores: dict[tuple[str, str], dict[str, list[float]]] = defaultdict(dict)
+    for variant, members in by_variant.items():
+        members.sort(key=lambda r: (r.train_track, r.seed))
+        steps = curves[id(members[0])].steps
+        train = np.array([curves[id(r)].train for r in members])
+        # One test sample per (run, test track): 24 per variant in the paper's grid.
+        test = np.array([t for r in members for t in curves[id(r)].test.values()])
+        summary_curves[variant] = {
+            "train": _curve(steps, train),
+            "test": _curve(steps, test),
+        }
+        # rliable's tasks: train tracks (runs = seeds) and (train, test) pairs.
+        train_matrix = _by_task(members, lambda r: {r.train_track: curves[id(r)].train[-1]})
+        test_matrix = _by_task(
+            members,
+            lambda r: {f"{r.train_track}->{t}": v[-1] for t, v in curves[id(r)].test.items()},
+        )
+        matrices[variant] = {"train": train_matrix, "test": test_matrix}
+        final[variant] = {kind: _final_scores(matrix) for kind, matrix in matrices[variant].items()}
+        for run in members:
+            pair_scores[(run.train_track, run.train_track)].setdefault(variant, []).append(
+                curves[id(run)].train[-1]
+            )
+            for track, values in curves[id(run)].test.items():
+                pair_scores[(run.train_track, track)].setdefault(variant, []).append(values[-1])
+
+    table = best_per_pair(pair_scores)
+    comparisons = [
+        _compare(a, b, matrices, table)
+        for a, b in manifest.compare
+        if a in matrices and b in matrices
+    ]
+    return _finite(
+        {
+            "experiment": manifest.experiment,
+            "figure": manifest.figure,
+            "budget": manifest.budget,
+            "seeds": manifest.seeds,
+            "runs": len(runs),
+            "total_steps": runs[0].total_steps,
+            "variants": variants,
+            "tracks": tracks,
+            "scales": {t: {"zero": s.zero, "one": s.one} for t, s in sorted(scales.items())},
+            "curves": summary_curves,
+            "final": final,
+            "table1": table,
+            "comparisons": comparisons,
+            "findings": [c["finding"] for c in comparisons] + [_table_finding(table)],
+            "diagnostics": _diagnostics(by_variant),
+        }
+    )
+
+
+def _curve(steps, values: np.ndarray) -> dict:
+    return {
+        "steps": list(steps),
+        "mean": values.mean(axis=0).tolist(),
+        "half_std": (values.std(axis=0) / 2).tolist(),
+    }
+
+
+def _by_task(members: list[RunRecords], scores_of) -> np.ndarray:
+    """A (runs x tasks) matrix: runs of a task are its seeds, tasks in sorted order."""
+    per_task: dict[str, list[float]] = defaultdict(list)
+    for run in sorted(members, key=lambda r: r.seed):
+        for task, value in scores_of(run).items():
+            per_task[task].append(value)
+    return np.array([per_task[task] for task in sorted(per_task)]).T
+
+
+def _final_scores(matrix: np.ndarray) -> dict:
+    mean, half_std = mean_half_std(matrix)
+    iqm, low, high = iqm_with_ci(matrix)
+    return {"mean": mean, "half_std": half_std, "iqm": iqm, "iqm_ci": [low, high]}
+
+
+def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
+    test_a, test_b = matrices[a]["test"], matrices[b]["test"]
+    train_a, train_b = matrices[a]["train"], matrices[b]["train"]
+    test_wins = int((test_a.mean(axis=0) > test_b.mean(axis=0)).sum())
+    train_wins = int((train_a.mean(axis=0) > train_b.mean(axis=0)).sum())
+    p, low, high = probability_of_improvement(test_a, test_b)
+    finding = (
+        f"test performance of {a} > {b} on {test_wins} of {test_a.shape[1]} (train, test) "
+        f"pairs, train performance on {train_wins} of {train_a.shape[1]} tracks; "
+        f"P({a} > {b}) on test = {p:.2f} [{low:.2f}, {high:.2f}]"
+    )
+    return {
+        "better": a,
+        "baseline": b,
+        "test_pairs_won": test_wins,
+        "test_pairs": int(test_a.shape[1]),
+        "train_tracks_won": train_wins,
+        "train_tracks": int(train_a.shape[1]),
+        "probability_of_improvement_test": p,
+        "probability_of_improvement_test_ci": [low, high],
+        "finding": finding,
+    }
+
+
+def _table_finding(table: list[dict]) -> str:
+    off_diagonal = [row for row in table if row["train_track"] != row["eval_track"]]
+    wins: dict[str, int] = defaultdict(int)
+    for row in off_diagonal:
+        wins[row["best"]] += 1
+    separated = sum(bool(row["runner_up"]) and not row["intervals_overlap"] for row in off_diagonal)
+    counts = ", ".join(f"{v} {n}" for v, n in sorted(wins.items(), key=lambda i: (-i[1], i[0])))
+    return (
+        f"Table I: best test variant per pair: {counts} (of {len(off_diagonal)}); "
+        f"{separated} of them separated from the runner-up by non-overlapping 95% CIs"
+    )
+
+
+def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
+    """Mean ± half std over runs of each ``diagnostics`` entry at the last evaluation, per
+    variant and for the train track (``train``) or the test tracks (``test``)."""
+    summary: dict = {}
+    for variant, members in by_variant.items():
+        values: dict[tuple[str, str], list[float]] = defaultdict(list)
+        for run in members:
+            last = max(e["env_steps"] for e in run.evaluations)
+            for record in run.evaluations:
+                if record["env_steps"] != last or "diagnostics" not in record:
+                    continue
+                kind = "train" if record["track"] == run.train_track else "test"
+                for name, value in record["diagnostics"].items():
+                    values[(kind, name)].append(float(value))
+        for (kind, name), series in sorted(values.items()):
+            mean, half_std = mean_half_std(series)
+            summary.setdefault(variant, {}).setdefault(kind, {})[name] = {
+                "mean": mean,
+                "half_std": half_std,
+                "n": len(series),
+            }
+    return summary
+
+
+def _finite(value):
+    """JSON-safe: NaN and infinities become null."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(item) for item in value]
+    return value
+
+
+def report_markdown(summary: dict) -> str:
+    def score(entry: dict) -> str:
+        low, high = entry["iqm_ci"]
+        return (
+            f"{entry['mean']:.3f} ± {entry['half_std']:.3f} | "
+            f"{entry['iqm']:.3f} [{low:.3f}, {high:.3f}]"
+        )
+
+    lines = [
+        f"# {summary['experiment']} ({summary['budget']} budget: {summary['total_steps']} env "
+        f"steps a run, {summary['seeds']} seed(s) x {len(summary['tracks'])} train tracks, "
+        f"{summary['runs']} runs)",
+        "",
+        "Normalised performance (§IV: 0 = mean first-episode reward on the track, 1 = best "
+        "episode on it); mean ± half a std over runs, and IQM with a stratified-bootstrap 95% CI.",
+        "",
+        "## Findings",
+        "",
+        *[f"- {line}" for line in summary["findings"]],
+        "",
+        "## Table I: best variant per (train, evaluation) track",
+        "",
+        "Diagonal: training performance. `≈`: the 95% CIs of best and runner-up overlap.",
+        "",
+        table1_markdown(summary["table1"], summary["tracks"]),
+        "",
+        "## Final performance",
+        "",
+        "| variant | train mean ± ½std | train IQM [95% CI] | test mean ± ½std | test IQM [95% CI] |",
+        "|---|---|---|---|---|",
+        *[
+            f"| {v} | {score(summary['final'][v]['train'])} | {score(summary['final'][v]['test'])} |"
+            for v in summary["variants"]
+        ],
+    ]
+    if summary["diagnostics"]:
+        lines += [
+            "",
+            "## Diagnostics at the last evaluation (mean ± ½std over runs)",
+            "",
+            "| variant | tracks | diagnostic | value |",
+            "|---|---|---|---|",
+        ]
+        for variant, kinds in summary["diagnostics"].items():
+            for kind, entries in kinds.items():
+                for name, entry in entries.items():
+                    value = f"{entry['mean']:.3f} ± {entry['half_std']:.3f}"
+                    lines.append(f"| {variant} | {kind} | {name} | {value} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(folder: Path) -> dict[str, Path]:
+    """Write table1.md, <figure>.png and summary.json into ``folder``; returns their paths."""
+    folder = Path(folder)
+    summary = build_summary(folder)
+    paths = {
+        "table": folder / "table1.md",
+        "figure": folder / f"{summary['figure']}.png",
+        "summary": folder / "summary.json",
+    }
+    paths["table"].write_text(report_markdown(summary))
+    paths["summary"].write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    plot_curves(
+        summary["curves"],
+        paths["figure"],
+        f"{summary['experiment']}: {summary['budget']} budget, {summary['runs']} runs",
+    )
+    return paths
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folder", type=Path, help="a results folder, e.g. results/fig3-short")
+    args = parser.parse_args(argv)
+    try:
+        paths = write_report(args.folder)
+    except (ValueError, FileNotFoundError) as error:
+        parser.exit(2, f"report: {error}\n")
+    for path in paths.values():
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""Which runs of a grid are complete, which can resume, which start afresh.
+
+A run is complete when its ``model.pt`` exists: :func:`~torchrl_srl.training.train` writes it
+only after the last evaluation and checkpoint. A run with a checkpoint but no ``model.pt`` was
+killed and resumes from that checkpoint (``resume=<run dir>``). A run killed before its first
+checkpoint has nothing to resume; its partial records are removed so that the fresh run does
+not append to them.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import shutil
+from pathlib import Path
+
+from torchrl_srl.experiments.grid import PRETRAIN_RECIPE, RunSpec
+
+log = logging.getLogger(__name__)
+
+
+class RunState(enum.Enum):
+    COMPLETE = "complete"
+    RESUMABLE = "resumable"
+    FRESH = "fresh"
+
+
+def records_dir(results_root: Path, spec: RunSpec) -> Path:
+    return Path(results_root) / spec.run_id / spec.records_subdir
+
+
+def run_state(results_root: Path, spec: RunSpec) -> RunState:
+    records = records_dir(results_root, spec)
+    if (records / "model.pt").exists():
+        return RunState.COMPLETE
+    if (records / "checkpoints" / "latest").exists():
+        return RunState.RESUMABLE
+    return RunState.FRESH
+
+
+def job_overrides(results_root: Path, spec: RunSpec) -> list[str]:
+    """The recipe overrides that (re)start ``spec`` where it stands; clears a checkpoint-less
+    partial run. A pre-training run continues its unfinished stage by itself."""
+    state = run_state(results_root, spec)
+    if state is RunState.COMPLETE:
+        raise ValueError(f"run {spec.run_id} is complete: nothing to launch")
+    overrides = [*spec.overrides, f"run_dir='{Path(results_root) / spec.run_id}'"]
+    if state is RunState.RESUMABLE and spec.recipe != PRETRAIN_RECIPE:
+        return [*overrides, f"resume='{records_dir(results_root, spec)}'"]
+    partial = records_dir(results_root, spec)
+    if state is RunState.FRESH and partial.exists():
+        log.info("removing %s: killed before its first checkpoint, it restarts", partial)
+        shutil.rmtree(partial)
+    return overrides
