@@ -53,3 +53,14 @@ def test_the_shared_table_replaces_auto_only_for_the_terms_a_run_has():
         "slowness": table.coefs.slowness,
     }
     assert shared.srl.qfix_coef == 0  # alt without Q-fix keeps its c_Qfix = 0
+
+
+def test_a_killed_pretraining_run_resumes_as_a_whole(tmp_path):
+    spec = RunSpec("fig6-short/srl_alt/track1/seed0", "pretrain_torcs", (), "srl_alt", "track1", 0)
+    run = tmp_path / spec.run_id
+    (run / "train" / "checkpoints").mkdir(parents=True)
+    (run / "train" / "checkpoints" / "latest").write_text("step_000000000300")
+    assert run_state(tmp_path, spec) is RunState.RESUMABLE
+    assert job_overrides(tmp_path, spec)[-1] == f"resume='{run}'"
+    (run / "train" / "model.pt").write_bytes(b"")
+    assert run_state(tmp_path, spec) is RunState.COMPLETE

@@ -19,7 +19,6 @@ from hydra._internal.callbacks import Callbacks
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.plugins import Plugins
-from hydra.core.utils import JobStatus
 from hydra.types import HydraContext
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig, OmegaConf
@@ -95,8 +94,10 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         )
         launched += len(stage)
         for run, result in zip(stage, results, strict=True):
-            if result.status is not JobStatus.COMPLETED:
-                log.error("run %s failed: %r", run.run_id, result._return_value)
+            try:
+                _ = result.return_value  # re-raises the job's exception
+            except Exception as error:
+                log.error("run %s failed: %r", run.run_id, error)
                 failed.append(run.run_id)
     if failed:
         raise RuntimeError(

@@ -14,7 +14,7 @@ import logging
 import shutil
 from pathlib import Path
 
-from torchrl_srl.experiments.grid import PRETRAIN_RECIPE, RunSpec
+from torchrl_srl.experiments.grid import RunSpec
 
 log = logging.getLogger(__name__)
 
@@ -40,15 +40,17 @@ def run_state(results_root: Path, spec: RunSpec) -> RunState:
 
 def job_overrides(results_root: Path, spec: RunSpec) -> list[str]:
     """The recipe overrides that (re)start ``spec`` where it stands; clears a checkpoint-less
-    partial run. A pre-training run continues its unfinished stage by itself."""
+    partial run. A resumed pre-training run skips its finished stages
+    (:func:`~torchrl_srl.training.pretraining.pretrain_and_train`)."""
     state = run_state(results_root, spec)
     if state is RunState.COMPLETE:
         raise ValueError(f"run {spec.run_id} is complete: nothing to launch")
-    overrides = [*spec.overrides, f"run_dir='{Path(results_root) / spec.run_id}'"]
-    if state is RunState.RESUMABLE and spec.recipe != PRETRAIN_RECIPE:
-        return [*overrides, f"resume='{records_dir(results_root, spec)}'"]
+    run_dir = Path(results_root) / spec.run_id
+    overrides = [*spec.overrides, f"run_dir='{run_dir}'"]
+    if state is RunState.RESUMABLE:
+        return [*overrides, f"resume='{run_dir}'"]
     partial = records_dir(results_root, spec)
-    if state is RunState.FRESH and partial.exists():
+    if partial.exists():
         log.info("removing %s: killed before its first checkpoint, it restarts", partial)
         shutil.rmtree(partial)
     return overrides
