@@ -1,10 +1,9 @@
 """Each run's training and test curves on the paper's normalised scale (§IV, Fig. 3).
 
 The scale of a track comes from the training episodes of every run in the folder on that track
-(:func:`~torchrl_srl.experiments.performance.track_scales`). Curves are read at the runs'
-evaluation points. A run evaluates at the first episode end past each multiple of
-``eval.interval_steps`` and at its last step, so its points are named by that nominal step
-(the multiple, or ``total_steps``), which all runs of a budget share.
+(:func:`~torchrl_srl.experiments.performance.track_scales`). Curves are read at the points all
+runs of a budget share, each multiple of ``eval.interval_steps`` and ``total_steps``; a run
+evaluates at the first episode end at or past each point, and at its last step.
 
 - training performance at a point: the mean normalised reward of the training episodes that
   ended since the previous evaluation (the earlier value while one long episode runs);
@@ -44,19 +43,25 @@ def folder_scales(runs: list[RunRecords]) -> dict[str, TrackScale]:
     return scales
 
 
-def nominal_step(env_steps: int, interval: int, total_steps: int) -> int:
-    return total_steps if env_steps >= total_steps else env_steps // interval * interval
+def evaluation_points(interval: int, total_steps: int) -> tuple[int, ...]:
+    """The nominal points every run of a budget is read at: each multiple of the interval
+    below ``total_steps``, then ``total_steps``."""
+    return (*range(interval, total_steps, interval), total_steps)
 
 
 def run_curves(run: RunRecords, scales: Mapping[str, TrackScale]) -> RunCurves:
-    interval, total = run.eval_interval_steps, run.total_steps
-    test: dict[str, dict[int, float]] = {track: {} for track in run.test_tracks}
-    actual: dict[int, int] = {}  # nominal step -> the env steps the evaluation ran at
-    for record in run.evaluations:
-        step = nominal_step(record["env_steps"], interval, total)
-        actual[step] = record["env_steps"]
-        test[record["track"]][step] = scales[record["track"]].normalise(record["mean_reward"])
-    steps = sorted(actual)
+    steps = evaluation_points(run.eval_interval_steps, run.total_steps)
+    evaluated = sorted({record["env_steps"] for record in run.evaluations})
+    # A point's evaluation is the first at or after it (it runs at the next episode end, and
+    # one long episode can carry two points to the same evaluation).
+    actual = {step: next(a for a in evaluated if a >= step) for step in steps[:-1]}
+    actual[steps[-1]] = evaluated[-1]
+    test = {track: [] for track in run.test_tracks}
+    by_step_track = {(r["env_steps"], r["track"]): r["mean_reward"] for r in run.evaluations}
+    for step in steps:
+        for track in run.test_tracks:
+            reward = by_step_track[(actual[step], track)]
+            test[track].append(scales[track].normalise(reward))
     episodes = sorted(run.episodes, key=lambda e: e["env_steps"])
     train, previous, last = [], 0, None
     for step in steps:
@@ -68,7 +73,7 @@ def run_curves(run: RunRecords, scales: Mapping[str, TrackScale]) -> RunCurves:
         train.append(last)
         previous = actual[step]
     return RunCurves(
-        steps=tuple(steps),
+        steps=steps,
         train=tuple(train),
-        test={track: tuple(per_step[s] for s in steps) for track, per_step in test.items()},
+        test={track: tuple(values) for track, values in test.items()},
     )

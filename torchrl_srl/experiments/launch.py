@@ -135,7 +135,11 @@ def run_one(cfg: DictConfig, config_dir: Path) -> None:
     searchpath = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
     run_cfg = compose(
         config_name=spec.recipe,
-        overrides=[*job_overrides(root, spec), f"hydra.searchpath=[{searchpath}]"],
+        overrides=[
+            *job_overrides(root, spec),
+            "logger.progress_bar=false",  # a job's log is a file, not a terminal
+            f"hydra.searchpath=[{searchpath}]",
+        ],
     )
     if cfg.experiment.coefs:
         run_cfg = with_shared_coefs(run_cfg, load_coefs_table(config_dir, cfg.experiment.coefs))

@@ -149,12 +149,12 @@ def _table_finding(table: list[dict]) -> str:
     wins: dict[str, int] = defaultdict(int)
     for row in off_diagonal:
         wins[row["best"]] += 1
-    separated = sum(bool(row["runner_up"]) and not row["intervals_overlap"] for row in off_diagonal)
     counts = ", ".join(f"{v} {n}" for v, n in sorted(wins.items(), key=lambda i: (-i[1], i[0])))
-    return (
-        f"Table I: best test variant per pair: {counts} (of {len(off_diagonal)}); "
-        f"{separated} of them separated from the runner-up by non-overlapping 95% CIs"
-    )
+    line = f"Table I: best test variant per pair: {counts} (of {len(off_diagonal)})"
+    if any(row["intervals_overlap"] is None for row in off_diagonal):
+        return line + "; one run a pair or one variant: no intervals to separate them"
+    separated = sum(row["intervals_overlap"] is False for row in off_diagonal)
+    return line + f"; {separated} separated from the runner-up by non-overlapping 95% CIs"
 
 
 def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
@@ -214,7 +214,8 @@ def report_markdown(summary: dict) -> str:
         "",
         "## Table I: best variant per (train, evaluation) track",
         "",
-        "Diagonal: training performance. `≈`: the 95% CIs of best and runner-up overlap.",
+        "Diagonal: training performance. Best vs runner-up: `≈` their 95% CIs overlap, `>` they "
+        "do not, `vs` no intervals (one run a cell).",
         "",
         table1_markdown(summary["table1"], summary["tracks"]),
         "",

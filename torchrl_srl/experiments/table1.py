@@ -3,7 +3,8 @@
 The diagonal (evaluated on the train track) is the final training performance; the other cells
 the final test performance on that track. Each cell names the best variant by mean score over
 its runs, the runner-up, and whether their bootstrap 95% confidence intervals of the mean
-overlap (if they do, the data do not separate the two).
+overlap (if they do, the data do not separate the two; with one run a cell there is no
+interval, and the overlap is ``None``).
 """
 
 from __future__ import annotations
@@ -39,7 +40,11 @@ def best_per_pair(
                 "runner_up": runner_up[3] if runner_up else None,
                 "runner_up_mean": runner_up[0] if runner_up else None,
                 "runner_up_ci": [runner_up[1], runner_up[2]] if runner_up else None,
-                "intervals_overlap": bool(runner_up and best[1] <= runner_up[2]),
+                "intervals_overlap": (
+                    None
+                    if runner_up is None or min(map(len, by_variant.values())) < 2
+                    else bool(best[1] <= runner_up[2])
+                ),
             }
         )
     return rows
@@ -57,7 +62,7 @@ def table1_markdown(rows: list[dict], tracks: list[str]) -> str:
             cell = cells[(train, evaluated)]
             text = f"**{cell['best']}** {cell['best_mean']:.2f}"
             if cell["runner_up"]:
-                relation = "≈" if cell["intervals_overlap"] else ">"
+                relation = {True: "≈", False: ">", None: "vs"}[cell["intervals_overlap"]]
                 text += f" {relation} {cell['runner_up']} {cell['runner_up_mean']:.2f}"
             row.append(text)
         lines.append("| " + " | ".join(row) + " |")
