@@ -70,7 +70,7 @@ def results_folder(tmp_path):
                     track,
                     level=level,
                     seed=seed,
-                    diagnostics={"probe_r2/track_pos": level / 4},
+                    diagnostics={"probe_r2/track_pos": level / 4, "train/knn_mse": 1 / level},
                 )
                 runs.append({"variant": variant, "train_track": track, "seed": seed, "dir": run})
     manifest = {

@@ -41,6 +41,8 @@ def test_diagnostics_are_aggregated_per_variant_and_train_or_test(results_folder
     diagnostics = json.loads(paths["summary"].read_text())["diagnostics"]
     assert diagnostics["alt"]["test"]["probe_r2/track_pos"]["mean"] == pytest.approx(0.5)
     assert diagnostics["rl"]["test"]["probe_r2/track_pos"]["n"] == 8 * 3
+    # The train track's figures ride in every record of an evaluation: counted once a run.
+    assert diagnostics["alt"]["train"]["knn_mse"] == {"mean": 0.5, "half_std": 0.0, "n": 8}
     assert "| alt | test | probe_r2/track_pos | 0.500 ± 0.000 |" in paths["table"].read_text()
 
 

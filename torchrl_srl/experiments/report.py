@@ -159,18 +159,21 @@ def _table_finding(table: list[dict]) -> str:
 
 def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
     """Mean ± half std over runs of each ``diagnostics`` entry at the last evaluation, per
-    variant and for the train track (``train``) or the test tracks (``test``)."""
+    variant: ``test`` over (run, test track), ``train`` over runs. An evaluation record carries
+    its test track's figures and, under ``train/<name>``, the train track's (the same in every
+    record of one evaluation, so taken once a run)."""
     summary: dict = {}
     for variant, members in by_variant.items():
         values: dict[tuple[str, str], list[float]] = defaultdict(list)
         for run in members:
             last = max(e["env_steps"] for e in run.evaluations)
-            for record in run.evaluations:
-                if record["env_steps"] != last or "diagnostics" not in record:
-                    continue
-                kind = "train" if record["track"] == run.train_track else "test"
+            final = [e for e in run.evaluations if e["env_steps"] == last and e.get("diagnostics")]
+            for index, record in enumerate(final):
                 for name, value in record["diagnostics"].items():
-                    values[(kind, name)].append(float(value))
+                    if not name.startswith("train/"):
+                        values[("test", name)].append(float(value))
+                    elif index == 0:
+                        values[("train", name.removeprefix("train/"))].append(float(value))
         for (kind, name), series in sorted(values.items()):
             mean, half_std = mean_half_std(series)
             summary.setdefault(variant, {}).setdefault(kind, {})[name] = {
