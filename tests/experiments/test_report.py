@@ -42,8 +42,24 @@ def test_diagnostics_are_aggregated_per_variant_and_train_or_test(results_folder
     assert diagnostics["alt"]["test"]["probe_r2/track_pos"]["mean"] == pytest.approx(0.5)
     assert diagnostics["rl"]["test"]["probe_r2/track_pos"]["n"] == 8 * 3
     # The train track's figures ride in every record of an evaluation: counted once a run.
-    assert diagnostics["alt"]["train"]["knn_mse"] == {"mean": 0.5, "half_std": 0.0, "n": 8}
-    assert "| alt | test | probe_r2/track_pos | 0.500 ± 0.000 |" in paths["table"].read_text()
+    assert diagnostics["alt"]["train"]["knn_mse"] == {
+        "mean": 0.5,
+        "half_std": 0.0,
+        "n": 8,
+        "undefined": 0,
+    }
+    assert (
+        "| alt | test | probe_r2/track_pos | 0.500 ± 0.000 (n=24) |" in paths["table"].read_text()
+    )
+
+
+def test_an_undefined_diagnostic_is_left_out_and_counted(results_folder):
+    evaluations = results_folder / "rl" / "track1" / "seed0" / "eval.jsonl"
+    evaluations.write_text(
+        evaluations.read_text().replace('"train/knn_mse": 1.0', '"train/knn_mse": NaN')
+    )
+    entry = build_summary(results_folder)["diagnostics"]["rl"]["train"]["knn_mse"]
+    assert entry == {"mean": 1.0, "half_std": 0.0, "n": 7, "undefined": 1}
 
 
 def test_a_missing_run_is_named(results_folder):

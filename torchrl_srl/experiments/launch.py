@@ -102,7 +102,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
     if failed:
         raise RuntimeError(
             f"{len(failed)} of {len(pending)} launched runs failed: {failed} (their logs are "
-            f"under {HydraConfig.get().sweep.dir}); launch again to retry them"
+            f"under {HydraConfig.get().runtime.output_dir}); launch again to retry them"
         )
 
 

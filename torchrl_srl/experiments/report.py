@@ -175,11 +175,15 @@ def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
                     elif index == 0:
                         values[("train", name.removeprefix("train/"))].append(float(value))
         for (kind, name), series in sorted(values.items()):
-            mean, half_std = mean_half_std(series)
+            # A diagnostic can be undefined on a run (NaN, e.g. R^2 of a constant target): the
+            # statistic is over the runs where it is defined, and says how many those are.
+            finite = [value for value in series if math.isfinite(value)]
+            mean, half_std = mean_half_std(finite) if finite else (None, None)
             summary.setdefault(variant, {}).setdefault(kind, {})[name] = {
                 "mean": mean,
                 "half_std": half_std,
-                "n": len(series),
+                "n": len(finite),
+                "undefined": len(series) - len(finite),
             }
     return summary
 
@@ -242,7 +246,11 @@ def report_markdown(summary: dict) -> str:
         for variant, kinds in summary["diagnostics"].items():
             for kind, entries in kinds.items():
                 for name, entry in entries.items():
-                    value = f"{entry['mean']:.3f} ± {entry['half_std']:.3f}"
+                    value = (
+                        "undefined"
+                        if entry["mean"] is None
+                        else f"{entry['mean']:.3f} ± {entry['half_std']:.3f} (n={entry['n']})"
+                    )
                     lines.append(f"| {variant} | {kind} | {name} | {value} |")
     return "\n".join(lines) + "\n"
 
