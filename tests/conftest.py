@@ -2,7 +2,9 @@ import os
 
 import pytest
 import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.envs.torcs.paths import TorcsNotInstalledError, load_install
 
 # Small ops stall on these 2-vCPU VMs with 2 intra-op threads (see docs); tests run with one
@@ -25,3 +27,14 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
         if os.environ.get("CI"):
             pytest.fail(f"CI is set, so the real TORCS must be installed: {err}", pytrace=False)
         pytest.skip(str(err))
+
+
+@pytest.fixture(scope="session")
+def replay():
+    """400 transitions of random driving on the stand-in (vector observations, 4 cars)."""
+    env = ProceduralRacingEnv("track1", batch_size=4, pixels=False)
+    env.set_seed(0)
+    rollout = env.rollout(100, break_when_any_done=False)
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(1000))
+    buffer.extend(rollout.reshape(-1))
+    return buffer

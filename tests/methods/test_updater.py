@@ -2,25 +2,10 @@ from collections import defaultdict
 
 import pytest
 import torch
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_srl.envs.procedural import ProceduralRacingEnv
+from tests.methods.agents import MODALITIES, TERMS
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import PAPER_TERMS
-
-MODALITIES = ("track", "car")
-TERMS = [t for t in PAPER_TERMS if t != "autoencoding_pixels"]  # every term the vectors have
-
-
-@pytest.fixture(scope="module")
-def replay():
-    env = ProceduralRacingEnv("track1", batch_size=4, pixels=False)
-    env.set_seed(0)
-    rollout = env.rollout(100, break_when_any_done=False)
-    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(1000))
-    buffer.extend(rollout.reshape(-1))
-    return buffer
 
 
 def _updater(qfix_coef, seed=0):
