@@ -8,7 +8,7 @@ import torch
 from tensordict.nn.params import TensorDictParams
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
-from torchrl_srl.modules import make_srl_model
+from torchrl_srl.modules import make_srl_model, reusing_embeddings
 from torchrl_srl.objectives import PAPER_GAMMA, DoubleDQNLoss, make_dqn_loss
 
 VECTOR = ("track", "car")
@@ -33,21 +33,25 @@ def perturb_targets(*losses):
 
 
 def assert_same(reference, ours, td, params):
-    """Same loss, td_error and gradients (incl. d/d embeddings when the batch holds them)."""
+    """Same loss, td_error and gradients (incl. d/d embeddings when the batch holds them).
+
+    Returns our loss's gradients, in the order of ``params`` then the embeddings."""
     a, b = td.clone(), td.clone()
     wrt = list(params) + [td.get(k) for k in ("embedding", ("next", "embedding")) if k in td]
     expected = reference(a)["loss"]
     got = ours(b)["loss"]
     torch.testing.assert_close(got, expected)
     torch.testing.assert_close(b["td_error"], a["td_error"])
+    grads = torch.autograd.grad(got, wrt, allow_unused=True, retain_graph=True)
     for g_ref, g in zip(
         torch.autograd.grad(expected, wrt, allow_unused=True, retain_graph=True),
-        torch.autograd.grad(got, wrt, allow_unused=True, retain_graph=True),
+        grads,
         strict=True,
     ):
         assert (g_ref is None) == (g is None)
         if g is not None:
             torch.testing.assert_close(g, g_ref)
+    return grads
 
 
 @pytest.mark.parametrize("modalities", [VECTOR, ("pixels", "track", "car")], ids=["vector", "all"])
@@ -63,8 +67,15 @@ def test_double_dqn_loss_equals_torchrl_dqn_loss_while_training(modalities, tran
         td = transitions(8, modalities, seed=step)
         assert_same(reference, ours, td, model.parameters())
         with_embeddings = td.clone()
-        model.transition_encoder(with_embeddings)  # the SRL path: the Q-network reuses them
-        assert_same(reference, ours, with_embeddings, model.parameters())
+        model.transition_encoder(with_embeddings)
+        with reusing_embeddings():  # the SRL path: the Q-network reuses them
+            *_, d_embedding, d_next_embedding = assert_same(
+                reference, ours, with_embeddings, model.parameters()
+            )
+        # The RL gradient reaches the encoder through the reused embedding, never through the
+        # next one (the TD target re-encodes with the target encoder).
+        assert d_embedding is not None and d_embedding.abs().sum() > 0
+        assert d_next_embedding is None
         optim.zero_grad()
         ours(td)["loss"].backward()
         optim.step()

@@ -151,11 +151,15 @@ def test_reward_and_termination_follow_the_shared_rules(make_env):
     # Hard left at low throttle: the car leaves the road and ends up pointing the wrong way.
     rollout = env.rollout(2000, constant_policy(1), break_when_any_done=True)
     nxt = rollout["next"]
-    state = [nxt["state", key].squeeze(-1).tolist() for key in ("speed_mps", "angle", "track_pos")]
-    # Exactly the shared rule on the step's values as Python floats (TorcsEnv's one-car path), and
-    # the batched tensor form of the same rule up to float32 rounding.
-    per_step = torch.tensor([[reward(*values)] for values in zip(*state, strict=True)])
-    torch.testing.assert_close(nxt["reward"], per_step, rtol=0, atol=0)
+    # Eq. (12) written out on TORCS's own SCR readings (speedX in km/h; angle and trackPos in
+    # SCR's signs, which cos, |sin| and |d| ignore), not on the values the bridge derived from
+    # them: a wrong unit or normalisation there, or in the shared rule, shows here.
+    speed_mps = scr(nxt, "speedX") / 3.6
+    angle, track_pos = scr(nxt, "angle"), scr(nxt, "trackPos")
+    eq_12 = speed_mps * (torch.cos(angle) - torch.sin(angle).abs() - track_pos.abs())
+    assert eq_12.abs().max() > 1.0  # the car moved: the check is not 0 == 0
+    torch.testing.assert_close(nxt["reward"], eq_12, rtol=1e-4, atol=1e-4)
+    # The one-car path (Python floats) and the batched tensor form are the same shared rule.
     batched = reward(nxt["state", "speed_mps"], nxt["state", "angle"], nxt["state", "track_pos"])
     torch.testing.assert_close(nxt["reward"], batched)
     wrong_way = torch.cos(nxt["state", "angle"]) < 0
