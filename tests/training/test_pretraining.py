@@ -3,14 +3,29 @@ import json
 import pytest
 import torch
 
+from tests.training.spies import record_updaters
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.training.pretraining import pretrain_and_train
 
 VECTOR_ONLY = "env.modalities=[track,car]"
+SRL_HEADS = ("decoders.", "reward_head.", "forward_head.", "inverse_head.")
 
 
 def _load(path):
     return torch.load(path, weights_only=True)
+
+
+def _initial_model(cfg):
+    """The model pre-training starts from (the same seed as a run without pre-training)."""
+    torch.manual_seed(cfg.seed)
+    return make_srl_model(("track", "car")).state_dict()
+
+
+def assert_learned(pretrained, initial, prefixes):
+    """Every parameter under each prefix moved during pre-training."""
+    for name, value in initial.items():
+        if name.startswith(prefixes):
+            assert not torch.equal(pretrained[name], value), name
 
 
 def test_fixed_representation_after_pretraining_trains_only_the_q_head(smoke_config, tmp_path):
@@ -23,22 +38,30 @@ def test_fixed_representation_after_pretraining_trains_only_the_q_head(smoke_con
         _load(tmp_path / "pretrain" / "model.pt"),
         _load(tmp_path / "train" / "model.pt"),
     )
+    # The SRL stage shaped the representation: the encoder and every SRL head learned.
+    assert_learned(pretrained, _initial_model(cfg), ("encoder.", *SRL_HEADS))
     for name, value in pretrained.items():
         if name.startswith("encoder."):
             assert torch.equal(final[name], value), name
     assert not torch.equal(final["q_head.module.weight"], pretrained["q_head.module.weight"])
 
 
-def test_pretraining_with_rl_loss_then_alt_runs(smoke_config, tmp_path):
+def test_pretraining_with_rl_loss_then_alt_starts_from_the_pretrained_model(
+    smoke_config, tmp_path, monkeypatch
+):
+    updaters = record_updaters(monkeypatch)  # the runs train() builds: collect, then on-line
     cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=alt", "pretrain.objective=srl_rl")
     result = pretrain_and_train(cfg, run_dir=tmp_path)
     assert result["env_steps"] == cfg.total_steps
     pretrained = _load(tmp_path / "pretrain" / "model.pt")
     assert (tmp_path / "train" / "eval.jsonl").exists()
-    # srl_rl trains the Q head during pre-training (the RL loss is part of the objective).
-    torch.manual_seed(cfg.seed)
-    initial = make_srl_model(("track", "car")).state_dict()
-    assert not torch.equal(pretrained["q_head.module.weight"], initial["q_head.module.weight"])
+    # srl_rl trains the Q head and the SRL heads during pre-training (eq. 9 on the dataset).
+    assert_learned(pretrained, _initial_model(cfg), ("encoder.", "q_head.", *SRL_HEADS))
+    collect, online = updaters
+    assert (collect.method, online.method) == ("rl", "alt")
+    assert online.initial_state.keys() == pretrained.keys()
+    for name, value in pretrained.items():
+        assert torch.equal(online.initial_state[name], value), name
 
 
 @pytest.mark.parametrize(

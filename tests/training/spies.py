@@ -1,0 +1,54 @@
+"""Records of what a train() run did inside, for tests that check state rather than files."""
+
+import copy
+
+from torchrl_srl.envs.procedural.camera import Camera
+from torchrl_srl.training import loop
+
+
+def record_updaters(monkeypatch) -> list:
+    """The Updaters train() builds, in order, each with ``initial_state`` (its model's state when
+    built, after any ``init.model``) and ``loss_names`` (every entry its updates logged)."""
+    built = []
+
+    class Recorded(loop.Updater):
+        def __init__(self, model, method, **settings):
+            super().__init__(model, method, **settings)
+            self.initial_state = copy.deepcopy(model.state_dict())
+            self.loss_names = set()
+            built.append(self)
+
+        def run(self, *args, **kwargs):
+            metrics = super().run(*args, **kwargs)
+            self.loss_names.update(metrics)
+            return metrics
+
+    monkeypatch.setattr(loop, "Updater", Recorded)
+    return built
+
+
+def record_evaluations(monkeypatch) -> list:
+    """A copy of the parameters train() hands the evaluator, per evaluation."""
+    given = []
+
+    class Recorded(loop.Evaluator):
+        def __call__(self, state, live_model):
+            given.append(copy.deepcopy(state))
+            return super().__call__(state, live_model)
+
+    monkeypatch.setattr(loop, "Evaluator", Recorded)
+    return given
+
+
+def record_rendered_frames(monkeypatch) -> set[bytes]:
+    """The bytes of every image the stand-in's cameras render."""
+    frames = set()
+    render = Camera.render
+
+    def recording(self, *args, **kwargs):
+        images = render(self, *args, **kwargs)
+        frames.update(image.numpy().tobytes() for image in images)
+        return images
+
+    monkeypatch.setattr(Camera, "render", recording)
+    return frames
