@@ -27,3 +27,12 @@ def test_state_round_trips():
 def test_bad_values_are_named(reuse, batch):
     with pytest.raises(ValueError, match=r"sample_reuse|batch_size"):
         UpdateSchedule(sample_reuse=reuse, batch_size=batch)
+
+
+def test_no_new_transitions_owe_no_update_and_a_negative_count_is_named():
+    schedule = UpdateSchedule(sample_reuse=8, batch_size=16)
+    assert schedule.updates_for(3) == 1  # 1.5: half an update owed
+    assert schedule.updates_for(0) == 0
+    assert schedule.state_dict() == {"owed": pytest.approx(0.5)}
+    with pytest.raises(ValueError, match="num_new_transitions must be >= 0, got -1"):
+        schedule.updates_for(-1)

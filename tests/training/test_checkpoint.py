@@ -52,5 +52,22 @@ def test_only_complete_checkpoints_are_trusted(tmp_path):
 
 def test_resume_without_checkpoint_names_the_directory(tmp_path):
     net, *_ = _run_parts()
-    with pytest.raises(FileNotFoundError, match=str(tmp_path)):
+    with pytest.raises(FileNotFoundError, match=str(tmp_path)) as error:
         Checkpointer(tmp_path, {"net": net}).load()
+    assert "latest pointing at a step_<N> directory with state.pt" in str(error.value)
+
+
+def test_load_restores_the_checkpoint_it_is_given_instead_of_the_latest(tmp_path):
+    net, *_ = _run_parts()
+    ckpt = Checkpointer(tmp_path, {"net": net}, keep=1)
+    first = ckpt.save(1, {"env_steps": 1})
+    ckpt.save(2, {"env_steps": 2})
+    assert ckpt.load(first) == {"env_steps": 1}
+    assert ckpt.load() == {"env_steps": 2}
+
+
+def test_a_checkpoint_without_a_components_state_names_it(tmp_path):
+    net, optim, *_ = _run_parts()
+    Checkpointer(tmp_path, {"net": net}).save(1, {})
+    with pytest.raises(KeyError, match=r"has no state for components \['optim'\]"):
+        Checkpointer(tmp_path, {"net": net, "optim": optim}).load()

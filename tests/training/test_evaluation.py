@@ -93,3 +93,13 @@ def test_evaluator_without_best_parameters_runs_the_live_model(evaluator):
 def test_evaluator_rejects_a_run_of_no_steps():
     with pytest.raises(ValueError, match="eval steps must be >= 1, got 0"):
         Evaluator(always(DRIVE), lambda track: None, [], steps=0)
+
+
+def test_close_closes_every_test_track_env(evaluator, monkeypatch):
+    # A single env (TorcsEnv, the stand-in) reads ``is_closed`` True from construction on, so
+    # the flag cannot tell whether it still holds a simulator: each one must be closed.
+    closed = []
+    for track, env in evaluator.envs.items():
+        monkeypatch.setattr(env, "close", lambda *_, track=track, **__: closed.append(track))
+    evaluator.close()
+    assert sorted(closed) == ["track2", "track3"]

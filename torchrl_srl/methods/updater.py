@@ -193,6 +193,7 @@ class Updater:
         self.dqn.load_state_dict(state["dqn"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.set_coefs(state["coefs"], qfix_coef=state["qfix_coef"])
+        self.sim_loss.srl_coef = self.srl_phase_loss.srl_coef = state["srl_coef"]
         self.target_updater.counter = state["target_updater_counter"]
         self.num_updates = state["num_updates"]
 

@@ -124,6 +124,7 @@ class Evaluator:
         return Evaluation(mean_reward, diagnostics)
 
     def close(self) -> None:
+        # Not guarded by ``env.is_closed``: a single (non-batched) env such as TorcsEnv reads
+        # True there from construction on, so the guard would leave its simulator running.
         for env in self.envs.values():
-            if not env.is_closed:
-                env.close()
+            env.close(raise_if_closed=False)
