@@ -1,12 +1,15 @@
 """calibrate_qfix_coef: c_Qfix = ||dL_RL/ds|| / ||dL_Qfix/ds||, measured on a copy of the agent
 after one SRL phase without Q-fix (§V), leaving the agent itself untouched."""
 
+from collections import defaultdict
+
 import pytest
 import torch
 
 from tests.methods.agents import make_updater
 from torchrl_srl.methods import calibrate_qfix_coef
-from torchrl_srl.objectives import embedding_gradient_norms
+from torchrl_srl.modules import reusing_embeddings
+from torchrl_srl.objectives import embedding_gradient_norms, sum_losses
 
 
 def agent_state(updater) -> dict[str, torch.Tensor]:
@@ -15,8 +18,8 @@ def agent_state(updater) -> dict[str, torch.Tensor]:
     return {key: value.clone() for key, value in state.items()}
 
 
-def calibrate(fixed_batches, qfix_coef=1.0, **settings):
-    updater = make_updater("alt", qfix_coef=qfix_coef, srl_coef=1.0, **settings)
+def calibrate(fixed_batches, **settings):
+    updater = make_updater("alt", qfix_coef=1.0, srl_coef=1.0, **settings)
     return updater, calibrate_qfix_coef(updater, fixed_batches.sample(8 * 16), batch_size=16)
 
 
@@ -52,7 +55,20 @@ def test_an_srl_phase_that_leaves_q_unchanged_cannot_calibrate(fixed_batches):
         )
 
 
-def test_the_srl_phase_it_measures_runs_without_q_fix_whatever_the_agents_c_qfix(fixed_batches):
-    # The drift Q-fix has to counter is the one an SRL phase would cause without it.
-    measured = [calibrate(fixed_batches, lr=1e-3, qfix_coef=c)[1] for c in (0.0, 50.0)]
-    assert measured[0] == measured[1]
+def test_the_qfix_norm_is_measured_after_an_srl_phase_without_q_fix(fixed_batches):
+    # The drift Q-fix has to counter is the one an SRL phase causes without it, whatever the
+    # agent's own c_Qfix: here 1, against a phase with c_Qfix = 0 run by hand on a replica.
+    updater = make_updater("alt", qfix_coef=1.0, srl_coef=1.0, lr=1e-3)
+    experiences = fixed_batches.sample(8 * 16)
+    *_, qfix_norm = calibrate_qfix_coef(updater, experiences.clone(), batch_size=16)
+    drifted = updater.replica()
+    drifted.set_coefs({}, qfix_coef=0.0)
+    norms = []
+    for batch in drifted.srl_phase(experiences.clone(), 16, defaultdict(list)):
+        td = batch.copy()
+        drifted.model.transition_encoder(td)
+        with reusing_embeddings():  # Q-fix differentiated through the embedding just written
+            loss = sum_losses(drifted.qfix(td))
+        (grad,) = torch.autograd.grad(loss, td["embedding"])
+        norms.append(grad.norm().item())
+    assert qfix_norm == pytest.approx(sum(norms) / len(norms), rel=1e-5)

@@ -16,7 +16,7 @@ def target_equals_online(updater) -> bool:
     return all(torch.equal(online[key], target[key]) for key in online.keys())
 
 
-@pytest.mark.parametrize("method", ["rl", "sim", "alt"])
+@pytest.mark.parametrize("method", ["rl", "sim", "alt", "srl_rl"])
 def test_target_equals_the_online_network_exactly_every_interval_rl_updates(method, replay):
     updater = make_updater(method, target_update_interval=INTERVAL)
     assert target_equals_online(updater)  # built as a copy
@@ -28,3 +28,11 @@ def test_target_equals_the_online_network_exactly_every_interval_rl_updates(meth
         seen.append(target_equals_online(updater))
     assert seen == [False, True] * 3, seen
     assert updater.target_updater.counter == 0  # reset by the last refresh
+
+
+def test_srl_only_pretraining_never_refreshes_the_target(replay):
+    updater = make_updater("srl_only", target_update_interval=1)
+    initial = updater.dqn.target_value_network_params.clone()
+    updater.run(replay, num_updates=3, batch_size=16)
+    assert not target_equals_online(updater)  # the encoder learned, the target kept its copy
+    assert (updater.dqn.target_value_network_params == initial).all()

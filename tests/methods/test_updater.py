@@ -63,12 +63,13 @@ def test_unknown_method_and_bad_settings_are_named():
         Updater(model, "rl", compile="yes")
 
 
-def test_losses_learn_from_scaled_rewards_while_replay_keeps_eq_12(replay):
+@pytest.mark.parametrize("scale", [0.05, 2.0])
+def test_losses_learn_from_scaled_rewards_while_replay_keeps_eq_12(replay, scale):
     stored = replay[:]["next", "reward"].clone()
-    updater = Updater(make_srl_model(MODALITIES), "rl", reward_scale=0.05)
+    updater = Updater(make_srl_model(MODALITIES), "rl", reward_scale=scale)
     torch.manual_seed(3)
     batch = updater.sample(replay, 32)
-    torch.testing.assert_close(batch["next", "reward"], stored[batch["index"]] * 0.05)
+    torch.testing.assert_close(batch["next", "reward"], stored[batch["index"]] * scale)
     updater.run(replay, 2, 16)
     torch.testing.assert_close(replay[:]["next", "reward"], stored)  # storage untouched
     with pytest.raises(ValueError, match="reward_scale"):
@@ -87,3 +88,26 @@ def test_compiled_updates_compute_what_eager_ones_do(replay):
     assert updater.compile_s > 0
     for name, value in params[False].items():
         torch.testing.assert_close(params[True][name], value, rtol=1e-4, atol=1e-5, msg=name)
+
+
+def test_replica_copies_the_coefficients_and_targets_but_shares_nothing():
+    updater = _updater(qfix_coef=0.3)
+    wanted = {name: 0.5 + i for i, name in enumerate(TERMS)}
+    updater.set_coefs(wanted, qfix_coef=0.7)
+    assert updater.sim_loss.coefs() == updater.srl_phase_loss.coefs() == wanted
+    with torch.no_grad():
+        updater.dqn.target_value_network_params.apply_(lambda p: p.add_(0.1))
+    clone = updater.replica()
+    assert clone.sim_loss.coefs() == clone.srl_phase_loss.coefs() == updater.sim_loss.coefs()
+    assert float(clone.srl_phase_loss.qfix_coef) == pytest.approx(0.7)
+    assert (clone.dqn.target_value_network_params == updater.dqn.target_value_network_params).all()
+    shared = set(map(id, clone.model.parameters())) & set(map(id, updater.model.parameters()))
+    assert not shared
+
+
+def test_gradients_are_clipped_to_max_grad_norm_before_the_step(replay):
+    updater = Updater(make_srl_model(MODALITIES), "sim", terms=TERMS, max_grad_norm=1e-3)
+    updater.run(replay, num_updates=1, batch_size=16)
+    grads = [p.grad for p in updater.optimizer.param_groups[0]["params"] if p.grad is not None]
+    total = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in grads]))
+    assert total.item() == pytest.approx(1e-3, rel=1e-3)
