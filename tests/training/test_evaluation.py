@@ -71,18 +71,18 @@ def evaluator():
 def test_evaluator_runs_the_state_it_is_given_not_the_live_model(evaluator):
     driver, braker = always(DRIVE), always(BRAKE, seed=1)
     live = {k: v.clone() for k, v in braker.state_dict().items()}
-    results = evaluator(driver.state_dict(), braker)
+    results = evaluator(driver.state_dict(), braker).mean_reward
     assert set(results) == {"track2", "track3"}
     assert all(r > 0 for r in results.values()), results  # the driver's policy moved the car
     assert equal_states(evaluator.model.state_dict(), driver.state_dict())
     assert equal_states(braker.state_dict(), live)  # evaluation leaves the live model alone
     # Braking from the standing start never moves the car: eq. (12) is exactly 0 every step.
-    assert evaluator(braker.state_dict(), driver) == {"track2": 0.0, "track3": 0.0}
+    assert evaluator(braker.state_dict(), driver).mean_reward == {"track2": 0.0, "track3": 0.0}
 
 
 def test_evaluator_without_best_parameters_runs_the_live_model(evaluator):
     driver = always(DRIVE)
-    results = evaluator(None, driver)
+    results = evaluator(None, driver).mean_reward
     # The figure is the mean reward per step over ``steps`` steps of the greedy policy.
     for track, result in results.items():
         rollout = one_car(track).rollout(30, driver.q_network, break_when_any_done=False)
