@@ -111,3 +111,20 @@ def test_gradients_are_clipped_to_max_grad_norm_before_the_step(replay):
     grads = [p.grad for p in updater.optimizer.param_groups[0]["params"] if p.grad is not None]
     total = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in grads]))
     assert total.item() == pytest.approx(1e-3, rel=1e-3)
+
+
+def test_rl_updates_of_alt_leave_the_srl_heads_where_the_srl_phase_put_them(fixed_batches):
+    # Adam would keep moving a parameter on its momentum if its gradient were zeroed instead of
+    # unset: the RL phase would then shift the heads the RL term does not reach.
+    updater = _updater(qfix_coef=1.0)
+    batches = updater.srl_phase(fixed_batches.sample(32), 16, defaultdict(list))
+    heads = ("decoders.", "reward_head.", "forward_head.", "inverse_head.")
+    after_srl = {
+        name: p.detach().clone()
+        for name, p in updater.model.named_parameters()
+        if name.startswith(heads)
+    }
+    updater.rl_phase(batches, defaultdict(list))
+    for name, p in updater.model.named_parameters():
+        if name in after_srl:
+            assert torch.equal(p, after_srl[name]), name
