@@ -4,6 +4,7 @@ import pytest
 import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+from tests.methods.agents import FixedBatches
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.envs.torcs.paths import TorcsNotInstalledError, load_install
 
@@ -38,3 +39,10 @@ def replay():
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(1000))
     buffer.extend(rollout.reshape(-1))
     return buffer
+
+
+@pytest.fixture
+def fixed_batches(replay):
+    """256 experiences drawn once from ``replay``, handed out in order (``FixedBatches``)."""
+    torch.manual_seed(0)
+    return FixedBatches(replay.sample(16 * 16))

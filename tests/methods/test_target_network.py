@@ -30,8 +30,8 @@ def test_target_equals_the_online_network_exactly_every_interval_rl_updates(meth
     assert updater.target_updater.counter == 0  # reset by the last refresh
 
 
-def test_srl_only_pretraining_never_refreshes_the_target(replay):
-    updater = make_updater("srl_only", target_update_interval=1)
+def test_srl_pretraining_never_refreshes_the_target(replay):
+    updater = make_updater("srl", target_update_interval=1)
     initial = updater.dqn.target_value_network_params.clone()
     updater.run(replay, num_updates=3, batch_size=16)
     assert not target_equals_online(updater)  # the encoder learned, the target kept its copy
