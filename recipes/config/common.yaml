@@ -1,5 +1,5 @@
 # Settings shared by every recipe. Each value of the paper's appendix appears once, with its source.
-method: alt              # rl | sim | alt (eq. 2 / eq. 9 / eq. 10-11), set by each recipe
+method: alt              # rl | sim | alt (eq. 2 / eq. 9 / eq. 10-11) | sac, set by each recipe
 seed: 0
 device: cpu
 # torch intra-op threads. On the 2-vCPU dev VMs 1 thread is steadier for the small ops of RL
@@ -22,6 +22,7 @@ env:
   stop_speed_mps: 0.5    # ours: below this speed the car counts as stopped
   max_episode_steps: 2000  # ours: truncation (bootstrapped), a lap takes ~700-1500 steps
   runoff_m: 5.0          # stand-in only: a barrier this far beyond each road edge stops the car
+  actions: discrete      # appendix: the six discrete actions; sac_torcs takes continuous
 
 model:
   embedding_dim: 30      # §IV: 30-d shared state representation

@@ -15,7 +15,7 @@ def scratch_registry(monkeypatch):
 
 
 def test_the_papers_methods_are_registered_for_where_they_are_used():
-    assert METHODS.names(online=True) == ("rl", "sim", "alt")
+    assert METHODS.names(online=True) == ("rl", "sim", "alt", "sac")
     assert METHODS.names(pretraining=True) == ("srl", "srl_rl")
     assert METHODS.names(after_pretraining=True) == ("rl", "alt")
 

@@ -1,4 +1,10 @@
-"""The paper's six discrete actions (appendix, "Reinforcement learning") and their validation."""
+"""The two action interfaces of both backends, and their validation at the env boundary.
+
+- ``"discrete"`` (the default): the paper's six actions (appendix, "Reinforcement learning"), an
+  index into :data:`ACTION_TABLE`.
+- ``"continuous"``: the controls TORCS itself takes, ``(steering, acceleration/brake)`` in
+  [-1, 1] each (:data:`CONTROL_LOW`, :data:`CONTROL_HIGH`), for agents such as SAC.
+"""
 
 from __future__ import annotations
 
@@ -16,6 +22,12 @@ ACTION_TABLE: tuple[tuple[float, float], ...] = (
     (0.0, -0.8),
 )
 NUM_ACTIONS = len(ACTION_TABLE)
+#: ``actions=`` of both backends.
+ACTION_MODES: tuple[str, ...] = ("discrete", "continuous")
+#: The continuous action: one entry per control, in this order (the columns of ACTION_TABLE).
+CONTROL_NAMES: tuple[str, ...] = ("steer", "accel_brake")
+NUM_CONTROLS = len(CONTROL_NAMES)
+CONTROL_LOW, CONTROL_HIGH = -1.0, 1.0
 
 _TABLES: dict[torch.device, torch.Tensor] = {}
 
@@ -83,3 +95,39 @@ def decode_action(action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Map validated indices to ``(steer, accel_brake)`` float tensors of the indices' shape."""
     controls = action_table(action.device)[action]
     return controls[..., 0], controls[..., 1]
+
+
+def validate_action_mode(actions: str) -> str:
+    if actions not in ACTION_MODES:
+        raise ValueError(f"actions must be one of {ACTION_MODES}, got {actions!r}")
+    return actions
+
+
+def validate_controls(
+    action: torch.Tensor, batch_shape: torch.Size | tuple[int, ...]
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Check a continuous action at the env boundary; return ``(steer, accel_brake)``.
+
+    Accepts a float tensor of shape ``(*batch_shape, 2)`` with finite entries in [-1, 1] (TORCS
+    clamps its controls to that range too; an action outside it is a policy bug, not a
+    control). Raises ``ValueError`` naming the bad value otherwise.
+    """
+    expected = (*torch.Size(batch_shape), NUM_CONTROLS)
+    if not isinstance(action, torch.Tensor) or not action.dtype.is_floating_point:
+        what = action.dtype if isinstance(action, torch.Tensor) else type(action).__name__
+        raise ValueError(
+            f"a continuous action must be a float tensor {CONTROL_NAMES} of shape {expected}, "
+            f"got {what}"
+        )
+    if action.shape != expected:
+        raise ValueError(
+            f"a continuous action must have shape {expected} {CONTROL_NAMES}, "
+            f"got shape {tuple(action.shape)}"
+        )
+    bad = ~((action >= CONTROL_LOW) & (action <= CONTROL_HIGH))  # NaN is bad too
+    if bad.any():
+        raise ValueError(
+            f"continuous action out of [{CONTROL_LOW}, {CONTROL_HIGH}]: "
+            f"{action[bad].flatten()[:8].tolist()}"
+        )
+    return action[..., 0], action[..., 1]

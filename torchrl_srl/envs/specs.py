@@ -8,7 +8,13 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, TensorSpec, Unbounded
 
-from torchrl_srl.envs.actions import NUM_ACTIONS
+from torchrl_srl.envs.actions import (
+    CONTROL_HIGH,
+    CONTROL_LOW,
+    NUM_ACTIONS,
+    NUM_CONTROLS,
+    validate_action_mode,
+)
 from torchrl_srl.envs.constants import (
     CAR_DIM,
     CAR_KEY,
@@ -94,9 +100,22 @@ def make_observation_spec(
     return Composite(entries, shape=bs, device=device)
 
 
-def make_action_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Categorical:
-    """``Categorical(6)``: an int64 index into :data:`torchrl_srl.envs.actions.ACTION_TABLE`."""
-    return Categorical(NUM_ACTIONS, shape=torch.Size(batch_size), dtype=torch.int64, device=device)
+def make_action_spec(
+    batch_size: Sequence[int], device: DeviceLike = None, actions: str = "discrete"
+) -> Categorical | Bounded:
+    """``actions="discrete"``: ``Categorical(6)``, an int64 index into
+    :data:`torchrl_srl.envs.actions.ACTION_TABLE`. ``"continuous"``: ``Bounded`` float32
+    ``(*B, 2)`` in [-1, 1], (steering, acceleration/brake)."""
+    bs = torch.Size(batch_size)
+    if validate_action_mode(actions) == "discrete":
+        return Categorical(NUM_ACTIONS, shape=bs, dtype=torch.int64, device=device)
+    return Bounded(
+        low=CONTROL_LOW,
+        high=CONTROL_HIGH,
+        shape=(*bs, NUM_CONTROLS),
+        dtype=torch.float32,
+        device=device,
+    )
 
 
 def make_reward_spec(batch_size: Sequence[int], device: DeviceLike = None) -> Unbounded:

@@ -54,3 +54,7 @@ METHODS.register(
     "srl_rl",
     Method(updates_on("sim_loss", refresh_target=True), needs_srl_terms=True, pretraining=True),
 )
+# Not in the paper: SAC (continuous actions) with the SRL terms as in sim; SACUpdater's losses.
+METHODS.register(
+    "sac", Method(updates_on("sim_loss", refresh_target=True), needs_srl_terms=False, online=True)
+)

@@ -218,10 +218,7 @@ class Updater:
     # -- updates ------------------------------------------------------------------------------
     def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
         """``num_experiences`` from replay, with the rewards the losses learn from."""
-        batch = replay_buffer.sample(num_experiences)
-        if self.reward_scale != 1.0:
-            batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
-        return batch
+        return sample_scaled(replay_buffer, num_experiences, self.reward_scale)
 
     def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
         if not self.compile:
@@ -249,8 +246,6 @@ class Updater:
             )
         self.optimizer.step()
         self.num_updates += 1
-        for key, value in losses.items():
-            metrics[key].append(value.detach())
 
     def rl_phase(self, batches: Sequence[TensorDictBase], metrics: dict) -> None:
         for batch in batches:
@@ -278,6 +273,34 @@ class Updater:
             return {}
         METHODS.get(self.method).run(self, replay_buffer, num_updates, batch_size, metrics)
         return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
+
+
+def sample_scaled(replay_buffer, num_experiences: int, reward_scale: float) -> TensorDictBase:
+    """``num_experiences`` from replay with ``("next", "reward")`` times ``reward_scale``."""
+    batch = replay_buffer.sample(num_experiences)
+    if reward_scale != 1.0:
+        batch.set(("next", "reward"), batch.get(("next", "reward")) * reward_scale)
+    return batch
+
+
+def optimiser_step(
+    optimizer: torch.optim.Optimizer,
+    loss_module: SRLLoss,
+    batch: TensorDictBase,
+    metrics: dict,
+    max_grad_norm: float | None,
+) -> None:
+    """One step of ``optimizer`` on the sum of ``loss_module``'s ``loss*`` entries; every entry
+    is appended to ``metrics[key]``."""
+    losses = loss_module(batch)
+    total = sum_losses(losses)
+    optimizer.zero_grad(set_to_none=True)
+    total.backward()
+    if max_grad_norm is not None:
+        torch.nn.utils.clip_grad_norm_(optimizer.param_groups[0]["params"], max_grad_norm)
+    optimizer.step()
+    for key, value in losses.items():
+        metrics[key].append(value.detach())
 
 
 def calibrate_qfix_coef(

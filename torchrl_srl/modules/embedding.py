@@ -5,7 +5,8 @@
   modalities"). It is the encoder of the acting policy.
 - :class:`TransitionEncoder` writes ``"embedding"`` and ``("next", "embedding")`` for a batch of
   transitions in **one** encoder call (root and next observations concatenated along the batch),
-  so that every SRL loss reads both and none re-runs the encoder.
+  so that every SRL loss reads both and none re-runs the encoder. It takes any TensorDict
+  encoder, ours or a user's.
 - :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: inside
   :func:`reusing_embeddings` it reuses a precomputed embedding where re-encoding would give the
   same value and gradient; everywhere else (acting, evaluation) it encodes. Double DQN evaluates
@@ -25,7 +26,7 @@ import contextvars
 from collections.abc import Iterator, Mapping, Sequence
 
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey, unravel_key
 from torch import nn
@@ -152,32 +153,88 @@ class MultimodalEncoder(TensorDictModuleBase):
 class TransitionEncoder(TensorDictModuleBase):
     """Writes ``out_key`` and ``("next", out_key)`` with one batched call of ``encoder``.
 
-    Root and next observations are concatenated along the first batch dimension, embedded once,
-    and split again. Gradients flow into the encoder from both halves; losses that must not
-    send gradient through the next embedding detach it themselves.
+    ``encoder`` is any ``TensorDictModuleBase`` that reads observation keys (its ``in_keys``) and
+    writes one embedding key: a :class:`MultimodalEncoder`, or a user's own ``TensorDictModule``
+    / ``TensorDictSequential`` (then name the embedding with ``embedding_key`` when it writes
+    several keys). Root and next observations are concatenated along the first batch
+    dimension, embedded once, and split again. Gradients flow into the encoder from both
+    halves; losses that must not send gradient through the next embedding detach it themselves.
 
-    >>> from torchrl_srl.envs.specs import random_transitions
-    >>> encoder = MultimodalEncoder(("track", "car"))
-    >>> batch = TransitionEncoder(encoder)(random_transitions(4, ("track", "car")))
-    >>> batch["embedding"].shape, batch["next", "embedding"].shape
-    (torch.Size([4, 30]), torch.Size([4, 30]))
+    >>> import torch
+    >>> from tensordict import TensorDict
+    >>> from tensordict.nn import TensorDictModule
+    >>> yours = TensorDictModule(torch.nn.Linear(4, 16), ["observation"], ["z"])
+    >>> batch = TensorDict(
+    ...     {"observation": torch.randn(8, 4), ("next", "observation"): torch.randn(8, 4)}, [8]
+    ... )
+    >>> batch = TransitionEncoder(yours)(batch)
+    >>> batch["z"].shape, batch["next", "z"].shape
+    (torch.Size([8, 16]), torch.Size([8, 16]))
     """
 
-    def __init__(self, encoder: MultimodalEncoder) -> None:
+    def __init__(
+        self, encoder: TensorDictModuleBase, *, embedding_key: NestedKey | None = None
+    ) -> None:
         super().__init__()
+        if not isinstance(encoder, TensorDictModuleBase):
+            raise TypeError(
+                "TransitionEncoder needs a TensorDictModule encoder (observation keys in, one "
+                f"embedding key out), got {type(encoder).__name__}"
+            )
+        if embedding_key is None:
+            if len(encoder.out_keys) != 1:
+                raise ValueError(
+                    f"the encoder writes {list(encoder.out_keys)}: pass embedding_key= to say "
+                    "which one is the embedding"
+                )
+            embedding_key = encoder.out_keys[0]
+        elif embedding_key not in encoder.out_keys:
+            raise ValueError(
+                f"embedding_key {embedding_key!r} is not written by the encoder (it writes "
+                f"{list(encoder.out_keys)})"
+            )
         self.encoder = encoder
-        out_key = encoder.out_keys[0]
         self.in_keys = [*encoder.in_keys, *[unravel_key(("next", k)) for k in encoder.in_keys]]
-        self.out_keys = [out_key, unravel_key(("next", out_key))]
+        self.out_keys = [embedding_key, unravel_key(("next", embedding_key))]
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        root = self.encoder.read(tensordict)
-        following = self.encoder.read(tensordict, ("next",))
-        n = root[0].shape[0]
-        both = self.encoder.embed([torch.cat(pair) for pair in zip(root, following, strict=True)])
+        if isinstance(self.encoder, MultimodalEncoder):  # no tensordict for the batched call
+            root = self.encoder.read(tensordict)
+            following = self.encoder.read(tensordict, ("next",))
+            n = root[0].shape[0]
+            both = self.encoder.embed(
+                [torch.cat(pair) for pair in zip(root, following, strict=True)]
+            )
+        else:
+            n = tensordict.batch_size[0]
+            observations = {
+                key: torch.cat(
+                    [
+                        self._read(tensordict, key),
+                        self._read(tensordict, unravel_key(("next", key))),
+                    ]
+                )
+                for key in self.encoder.in_keys
+            }
+            batch = TensorDict(
+                observations,
+                batch_size=[2 * n, *tensordict.batch_size[1:]],
+                device=tensordict.device,
+            )
+            both = self.encoder(batch).get(self.out_keys[0])
         tensordict.set(self.out_keys[0], both[:n])
         tensordict.set(self.out_keys[1], both[n:])
         return tensordict
+
+    def _read(self, tensordict: TensorDictBase, key: NestedKey) -> torch.Tensor:
+        value = tensordict.get(key, default=None)
+        if value is None:
+            raise KeyError(
+                f"TransitionEncoder needs {key!r} (the encoder reads {list(self.encoder.in_keys)}, "
+                f"at the root and under 'next'); the tensordict has "
+                f"{sorted(map(str, tensordict.keys(True, True)))}"
+            )
+        return value
 
 
 _REUSING = contextvars.ContextVar("torchrl_srl_reusing_embeddings", default=False)

@@ -10,21 +10,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from tensordict.nn import TensorDictModule, TensorDictSequential
-from tensordict.utils import NestedKey, unravel_key
+from tensordict.utils import NestedKey
 from torch import nn
 from torchrl.data import Categorical
 from torchrl.modules import QValueModule
 
 from torchrl_srl.envs.actions import NUM_ACTIONS
-from torchrl_srl.envs.constants import (
-    EMBEDDING_KEY,
-    IMAGE_CHANNELS,
-    NUM_TRACK_SENSORS,
-    OBSERVATION_KEYS,
-    PIXELS_KEY,
-    RECON_IMAGE_SIZE,
-    TRACK_KEY,
-)
+from torchrl_srl.envs.constants import EMBEDDING_KEY, OBSERVATION_KEYS, PIXELS_KEY, TRACK_KEY
 from torchrl_srl.modules.embedding import (
     MultimodalEncoder,
     ReuseEmbedding,
@@ -33,21 +25,15 @@ from torchrl_srl.modules.embedding import (
 )
 from torchrl_srl.modules.encoders import EMBEDDING_DIM
 from torchrl_srl.modules.heads import (
-    ACTION_LOGITS_KEY,
     ACTION_VALUE_KEY,
-    NEXT_EMBEDDING_PREDICTION_KEY,
-    RECONSTRUCTION_KEYS,
     RECONSTRUCTION_TARGETS,
-    REWARD_PREDICTION_KEY,
     AffineHead,
+    action_input,
+    add_srl_heads,
 )
 
 #: Modalities the paper auto-encodes (§IV: "both o^RGB and o^T as auto-encoding targets").
 PAPER_RECONSTRUCTED = (PIXELS_KEY, TRACK_KEY)
-_RECON_SHAPES = {
-    PIXELS_KEY: (IMAGE_CHANNELS, RECON_IMAGE_SIZE, RECON_IMAGE_SIZE),
-    TRACK_KEY: (NUM_TRACK_SENSORS,),
-}
 
 
 class SRLModel(nn.Module):
@@ -64,6 +50,7 @@ class SRLModel(nn.Module):
         forward_head: [embedding, action] -> ``next_embedding_prediction`` (30).
         inverse_head: [embedding, next embedding] -> ``action_logits`` (6).
         action_spec: the ``Categorical`` action spec the Q-network acts in.
+        action: how that action enters the heads (:func:`~torchrl_srl.modules.action_input`).
     """
 
     def __init__(
@@ -76,7 +63,6 @@ class SRLModel(nn.Module):
     ) -> None:
         super().__init__()
         emb = encoder.out_keys[0]
-        next_emb = unravel_key(("next", emb))
         dim = encoder.embedding_dim
         self.encoder = encoder
         self.transition_encoder = TransitionEncoder(encoder)
@@ -89,30 +75,16 @@ class SRLModel(nn.Module):
             self.q_head,
             QValueModule(spec=self.action_spec, action_value_key=ACTION_VALUE_KEY),
         )
-        self.decoders = nn.ModuleDict(
-            {
-                m: TensorDictModule(
-                    AffineHead([dim], _RECON_SHAPES[m]),
-                    in_keys=[emb],
-                    out_keys=[RECONSTRUCTION_KEYS[m]],
-                )
-                for m in reconstruct
-            }
-        )
-        self.reward_head = TensorDictModule(
-            AffineHead([dim, num_actions, dim], 1, one_hot_inputs=[1]),
-            in_keys=[emb, action_key, next_emb],
-            out_keys=[REWARD_PREDICTION_KEY],
-        )
-        self.forward_head = TensorDictModule(
-            AffineHead([dim, num_actions], dim, one_hot_inputs=[1]),
-            in_keys=[emb, action_key],
-            out_keys=[NEXT_EMBEDDING_PREDICTION_KEY],
-        )
-        self.inverse_head = TensorDictModule(
-            AffineHead([dim, dim], num_actions),
-            in_keys=[emb, next_emb],
-            out_keys=[ACTION_LOGITS_KEY],
+        self.action = action_input(self.action_spec)
+        # Registered after the Q head, in the order the paper's model always had them, so that a
+        # seed gives the same initial weights.
+        add_srl_heads(
+            self,
+            self.action,
+            embedding_dim=dim,
+            embedding_key=emb,
+            action_key=action_key,
+            reconstruct=reconstruct,
         )
 
 

@@ -3,9 +3,10 @@
 One file per equation: :mod:`.autoencoding` (3), :mod:`.reward_prediction` (4), :mod:`.slowness`
 (5), :mod:`.diversity` (6), :mod:`.inverse_dynamics` (7), :mod:`.forward_dynamics` (8),
 :mod:`.qfix` (11); :mod:`.composition` holds eq. (9)/(10) (:class:`SRLLoss`),
-:mod:`.calibration` the c_i rule of §III-A and :mod:`.registry` the terms by name
-(``srl.terms``). The RL term (2) is TorchRL's ``DQNLoss`` without its redundant parameter swaps
-(:mod:`.dqn`, :func:`make_dqn_loss`).
+:mod:`.calibration` the c_i rule of §III-A, :mod:`.registry` the terms by name
+(``srl.terms``) and :mod:`.terms` the terms with fresh heads for any agent
+(:func:`make_srl_terms_for`). The RL term (2) is TorchRL's ``DQNLoss`` without its redundant
+parameter swaps (:mod:`.dqn`, :func:`make_dqn_loss`).
 
 Every SRL term reads ``embedding`` / ``("next", "embedding")`` written once per batch by
 :class:`~torchrl_srl.modules.TransitionEncoder`, returns ``TensorDict(loss_<name>=...)``, and
@@ -36,8 +37,10 @@ from torchrl_srl.objectives.registry import (
 )
 from torchrl_srl.objectives.reward_prediction import RewardPredictionLoss
 from torchrl_srl.objectives.slowness import SlownessLoss
+from torchrl_srl.objectives.terms import AGENT_TERMS, make_srl_terms_for
 
 __all__ = [
+    "AGENT_TERMS",
     "PAPER_GAMMA",
     "PAPER_TERMS",
     "SRL_TERMS",
@@ -55,6 +58,7 @@ __all__ = [
     "embedding_gradient_norms",
     "make_dqn_loss",
     "make_srl_terms",
+    "make_srl_terms_for",
     "register_srl_term",
     "sum_losses",
     "supported_terms",

@@ -67,14 +67,17 @@ class SRLLoss(LossModule):
     the SRL terms alone (pre-training), all on one shared encoder.
 
     Forward: embeds the batch once with ``transition_encoder`` (on a shallow copy; the input
-    tensordict only receives the RL loss's priority entry, e.g. DQN's ``td_error``) when a term
-    or Q-fix reads the embeddings, then returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
+    tensordict only receives the RL loss's priority entry, e.g. DQN's ``td_error``) when a term,
+    Q-fix or the RL loss itself (one whose networks read the embedding key, e.g. ``SACLoss``
+    with heads on the embedding) reads the embeddings, then returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
     and for each SRL term ``loss_<name>`` = c_SRL c_name L_name, plus the unweighted values as
-    detached ``raw_<name>`` metrics. A probe-only term is weighted by c_name alone (it does not
-    shape the representation, so c_SRL, the representation trade-off, does not apply).
+    detached ``raw_<name>`` metrics. An RL loss that returns several entries (SAC: actor,
+    critic, alpha, entropy) also has each as a detached ``rl_<entry>`` metric. A probe-only
+    term is weighted by c_name alone (it does not shape the representation, so c_SRL, the
+    representation trade-off, does not apply).
 
-    With the RL term alone nothing reads ``("next", "embedding")`` with a gradient, so the RL
-    loss encodes what it needs itself (s_t with gradient, s_t+1 without): one batched call would
+    With the RL term alone and a Q-network that encodes (``SRLModel.q_network``) nothing reads
+    ``("next", "embedding")`` with a gradient, so the RL loss encodes what it needs itself (s_t with gradient, s_t+1 without): one batched call would
     also run the backward pass through the next half of the batch, only to find no gradient.
 
     Coefficients are buffers: ``srl_coef``, ``qfix_coef`` (assignable, e.g. ``loss.srl_coef =
@@ -86,7 +89,8 @@ class SRLLoss(LossModule):
         coefs: name -> c_name (default 1 for every term).
         srl_coef: c_SRL.
         rl_loss: e.g. :func:`make_dqn_loss`; its value network must reuse the precomputed
-            embedding (``SRLModel.q_network`` does) for the RL term to read it.
+            embedding (``SRLModel.q_network`` does) or read the embedding key directly for the
+            RL term to read it; any other encodes for itself.
         qfix: a :class:`QFixLoss`; qfix_coef: c_Qfix.
 
     >>> from torchrl_srl.envs.specs import random_transitions
@@ -132,6 +136,10 @@ class SRLLoss(LossModule):
         self.register_coeff_buffer("qfix_coef", float(qfix_coef))
         for name in terms:
             self.register_coeff_buffer(f"coef_{name}", float(coefs.get(name, 1.0)))
+        reads_embedding = rl_loss is not None and bool(
+            set(transition_encoder.out_keys) & set(rl_loss.in_keys)
+        )
+        self._embeds = bool(terms) or qfix is not None or reads_embedding
 
     @property
     def in_keys(self):
@@ -169,14 +177,17 @@ class SRLLoss(LossModule):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         td = tensordict.copy()
-        if self.terms or self.qfix is not None:
+        if self._embeds:
             self.transition_encoder(td)
         out = {}
         # The embeddings were just written from td's own observations: the Q-network may reuse
         # them (one encoder call per batch) instead of encoding again.
         with reusing_embeddings():
             if self.rl_loss is not None:
-                out["loss_rl"] = sum_losses(self.rl_loss(td))
+                rl_out = self.rl_loss(td)
+                out["loss_rl"] = sum_losses(rl_out)
+                if len(rl_out.keys()) > 1:  # e.g. SAC's actor, critic and alpha parts
+                    out.update({f"rl_{k}": v.detach() for k, v in rl_out.items()})
                 priority = getattr(self.rl_loss.tensor_keys, "priority", None)
                 if priority is not None and priority in td.keys(True):
                     tensordict.set(priority, td.get(priority))

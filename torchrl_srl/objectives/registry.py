@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
 from torchrl_srl.modules.heads import RECONSTRUCTION_TARGETS
@@ -85,7 +86,10 @@ register_srl_term(
 register_srl_term("slowness", lambda model, **options: SlownessLoss(**options))
 register_srl_term("diversity", lambda model, **options: DiversityLoss(**options))
 register_srl_term(
-    "inverse_dynamics", lambda model, **options: InverseDynamicsLoss(model.inverse_head, **options)
+    "inverse_dynamics",
+    lambda model, **options: InverseDynamicsLoss(
+        model.inverse_head, actions=model.action.kind, **options
+    ),
 )
 register_srl_term(
     "forward_dynamics", lambda model, **options: ForwardDynamicsLoss(model.forward_head, **options)
@@ -113,14 +117,15 @@ def make_srl_terms(
     *,
     probe: Iterable[str] = (),
     options: Mapping[str, Mapping[str, Any]] | None = None,
+    embedding_keys: Sequence[NestedKey] | None = None,
 ) -> dict[str, LossModule]:
     """The SRL LossModules named in ``names`` on the heads of ``model``.
 
     ``names`` defaults to the paper's terms the model supports (auto-encoding terms exist only
     for the modalities it reconstructs). ``probe`` names terms built in probe-only mode;
     ``options`` maps a term to extra constructor keywords (e.g. ``{"forward_dynamics":
-    {"detach_target": True}}``). The terms read the embeddings under the model's
-    ``transition_encoder.out_keys``.
+    {"detach_target": True}}``). The terms read the embeddings under ``embedding_keys`` (root,
+    next), by default the model's ``transition_encoder.out_keys``.
 
     >>> from torchrl_srl.modules import make_srl_model
     >>> terms = make_srl_terms(make_srl_model(("track", "car")), probe=["diversity"])
@@ -144,7 +149,7 @@ def make_srl_terms(
         name: SRL_TERMS.get(name).build(model, probe=name in probe, **options.get(name, {}))
         for name in names
     }
-    emb, next_emb = model.transition_encoder.out_keys
+    emb, next_emb = embedding_keys or model.transition_encoder.out_keys
     for term in terms.values():
         fields = term.tensor_keys.__dataclass_fields__
         renames = {

@@ -15,6 +15,8 @@ from collections.abc import Callable, Mapping
 
 import torch
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -70,6 +72,8 @@ class Evaluator:
         training_sample: returns training-track observations with their ``"state"`` (e.g.
             :func:`~torchrl_srl.diagnostics.replay_sample`), called once per evaluation, after
             the evaluated parameters are loaded; None: no representation diagnostics.
+        make_policy: model -> the policy to evaluate; default epsilon-greedy on its
+            ``q_network`` (a SAC agent passes its deterministic actor, and no epsilon applies).
     """
 
     def __init__(
@@ -81,6 +85,7 @@ class Evaluator:
         steps: int = 2000,
         epsilon: float = 0.05,
         training_sample: Callable[[], TensorDictBase] | None = None,
+        make_policy: Callable[[nn.Module], TensorDictModuleBase] | None = None,
     ) -> None:
         if steps < 1:
             raise ValueError(f"eval steps must be >= 1, got {steps!r}")
@@ -96,13 +101,17 @@ class Evaluator:
         # epsilon-greedy draws its random actions where the greedy ones are computed.
         device = next(iter(self.envs.values())).device if self.envs else None
         action_spec = model.action_spec.to(device) if device is not None else model.action_spec
-        self.policy = make_exploration_policy(self.model.q_network, action_spec, epsilon)
+        if make_policy is None:
+            self.policy = make_exploration_policy(self.model.q_network, action_spec, epsilon)
+        else:
+            self.policy = make_policy(self.model)
         self.steps = steps
         self.training_sample = training_sample
 
     @torch.no_grad()
     def rollout(self, env: EnvBase) -> TensorDictBase:
-        """``steps`` env steps of the loaded parameters' epsilon-greedy policy on ``env``."""
+        """``steps`` env steps of the loaded parameters' policy on ``env`` (epsilon-greedy, or
+        what ``make_policy`` built)."""
         with set_exploration_type(ExplorationType.RANDOM):
             return env.rollout(self.steps, self.policy, break_when_any_done=False, auto_reset=True)
 

@@ -29,6 +29,7 @@ class EnvSettings:
     rules: TerminationRules
     device: str | torch.device
     runoff_m: float  # the stand-in's barrier; TORCS's tracks have walls of their own
+    actions: str = "discrete"  # or "continuous": steering, acceleration/brake in [-1, 1]
 
 
 def make_procedural_env(track: str, settings: EnvSettings) -> EnvBase:
@@ -43,6 +44,7 @@ def make_procedural_env(track: str, settings: EnvSettings) -> EnvBase:
         frame_skip=settings.frame_skip,
         rules=settings.rules,
         runoff_m=settings.runoff_m,
+        actions=settings.actions,
     )
 
 
@@ -60,6 +62,7 @@ def make_torcs_env(track: str, settings: EnvSettings) -> EnvBase:
         frame_skip=settings.frame_skip,
         rules=settings.rules,
         device=settings.device,
+        actions=settings.actions,
     )
     return make_one() if settings.num_envs == 1 else SerialEnv(settings.num_envs, make_one)
 
@@ -81,13 +84,17 @@ def make_env(
     device: str | torch.device = "cpu",
     seed: int | None = None,
     runoff_m: float = 5.0,
+    actions: str = "discrete",
 ) -> EnvBase:
     """``num_envs`` cars on ``track`` with the registered ``backend`` (:data:`ENV_BACKENDS`),
-    observing ``pixels`` when the modalities include it; seeded when ``seed`` is given."""
+    observing ``pixels`` when the modalities include it; seeded when ``seed`` is given. ``actions``: ``"discrete"`` (the six actions) or
+    ``"continuous"`` (steering, acceleration/brake)."""
     factory = ENV_BACKENDS.get(backend)
     if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
         raise ValueError(f"env.num_envs must be a positive int, got {num_envs!r}")
-    settings = EnvSettings(num_envs, "pixels" in modalities, frame_skip, rules, device, runoff_m)
+    settings = EnvSettings(
+        num_envs, "pixels" in modalities, frame_skip, rules, device, runoff_m, actions
+    )
     env = factory(track, settings)
     if seed is not None:
         env.set_seed(seed)

@@ -20,6 +20,7 @@ import functools
 import json
 import logging
 import math
+import operator
 import time
 from pathlib import Path
 from typing import Any
@@ -32,9 +33,12 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.methods.sac import SACUpdater
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
+from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
 from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
 from torchrl_srl.training.env_rng import EnvGenerators
@@ -56,7 +60,7 @@ from torchrl_srl.training.validation import validate_config
 log = logging.getLogger(__name__)
 
 #: Policy outputs the collector writes; stale as soon as the networks change, so not stored.
-_POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value")
+_POLICY_OUTPUTS = ("embedding", "action_value", "chosen_action_value", LOC_KEY, SCALE_KEY)
 
 
 def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
@@ -73,6 +77,8 @@ def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
         rules=rules,
         device=cfg.device,
         runoff_m=cfg.env.runoff_m,
+        # Run directories saved before env.actions existed hold discrete-action runs.
+        actions=cfg.env.get("actions", "discrete"),
     )
 
 
@@ -120,37 +126,13 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     modalities = available_modalities(env, tuple(cfg.env.modalities))
 
     # --- model, losses, optimiser -------------------------------------------------------------
-    model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
-    if cfg.init.model:
-        model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
-        log.info("initialised the model from %s", cfg.init.model)
-    terms = [] if cfg.method == "rl" else supported_terms(cfg.srl.terms, model)
     coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
     qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
-    updater = Updater(
-        model,
-        cfg.method,
-        terms=terms,
-        probe=[t for t in cfg.srl.probe if t in terms],
-        coefs=coefs,
-        srl_coef=cfg.srl.srl_coef,
-        qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
-        gamma=cfg.rl.gamma,
-        lr=cfg.optim.lr,
-        betas=tuple(cfg.optim.betas),
-        max_grad_norm=cfg.optim.max_grad_norm,
-        target_update_interval=cfg.rl.target_update_interval,
-        alt_phase_updates=cfg.srl.alt_phase_updates,
-        trainable="q_head" if cfg.init.fixed_representation else "all",
-        # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
-        reward_scale=cfg.rl.reward_scale,
-        compile=cfg.compile,
-    )
+    model, updater, explore, eval_policy = _make_agent(cfg, env, modalities, coefs)
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(
         storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device)
     )
-    explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     evaluator = Evaluator(
         model,
         lambda track: make_env(track=track, num_envs=1, modalities=modalities, **env_kwargs),
@@ -162,6 +144,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         )
         if cfg.eval.diagnostics_samples
         else None,
+        make_policy=eval_policy,
     )
     best = BestParameters()
     counters = dict(
@@ -248,7 +231,8 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             update_s = time.perf_counter() - update_start
             for key, value in metrics.items():
                 logger.log_scalar(f"train/{key}", value, step=step)
-            logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
+            if cfg.method != "sac":  # SAC explores by its policy's entropy, not epsilon
+                logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
             logger.log_scalar("time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step)
             if owed and update_s > 0:
                 logger.log_scalar("time/updates_per_s", owed / update_s, step=step)
@@ -310,6 +294,64 @@ def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict
         # An extended run's earlier final model is not final any more.
         (run_dir / "model.pt").unlink(missing_ok=True)
     return counters
+
+
+def _make_agent(cfg: DictConfig, env, modalities, coefs):
+    """``cfg.method``'s model, updater and exploration policy, and the model -> evaluation
+    policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
+    if cfg.method == "sac":
+        model = make_sac_model(
+            modalities,
+            env.action_spec,
+            embedding_dim=cfg.model.embedding_dim,
+            hidden=tuple(cfg.sac.hidden),
+            reconstruct=[m for m in PAPER_RECONSTRUCTED if m in modalities],
+        ).to(cfg.device)
+    else:
+        model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
+    if cfg.init.model:
+        model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
+        log.info("initialised the model from %s", cfg.init.model)
+    terms = [] if cfg.method == "rl" else supported_terms(cfg.srl.terms, model)
+    probe = [t for t in cfg.srl.probe if t in terms]
+    if cfg.method == "sac":
+        updater = SACUpdater(
+            model,
+            terms=terms,
+            probe=probe,
+            coefs=coefs,
+            srl_coef=cfg.srl.srl_coef,
+            gamma=cfg.rl.gamma,
+            tau=cfg.sac.tau,
+            alpha_init=cfg.sac.alpha_init,
+            lr=cfg.optim.lr,
+            betas=tuple(cfg.optim.betas),
+            max_grad_norm=cfg.optim.max_grad_norm,
+            reward_scale=cfg.rl.reward_scale,
+        )
+        # Collection samples the actor's TanhNormal; evaluation takes its mean action.
+        return model, updater, model.policy, operator.attrgetter("greedy_policy")
+    updater = Updater(
+        model,
+        cfg.method,
+        terms=terms,
+        probe=probe,
+        coefs=coefs,
+        srl_coef=cfg.srl.srl_coef,
+        qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
+        gamma=cfg.rl.gamma,
+        lr=cfg.optim.lr,
+        betas=tuple(cfg.optim.betas),
+        max_grad_norm=cfg.optim.max_grad_norm,
+        target_update_interval=cfg.rl.target_update_interval,
+        alt_phase_updates=cfg.srl.alt_phase_updates,
+        trainable="q_head" if cfg.init.fixed_representation else "all",
+        # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
+        reward_scale=cfg.rl.reward_scale,
+        compile=cfg.compile,
+    )
+    explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
+    return model, updater, explore, None
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:

@@ -97,6 +97,13 @@ def validate_config(cfg: DictConfig) -> None:
             f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
             f"got method {cfg.method!r}"
         )
+    wanted = "continuous" if cfg.method == "sac" else "discrete"
+    # Run directories saved before env.actions existed hold discrete-action runs.
+    actions = cfg.env.get("actions", "discrete")
+    if actions != wanted:
+        raise ValueError(
+            f"method {cfg.method!r} acts in {wanted} actions, got env.actions={actions!r}"
+        )
     if cfg.env.train_track in cfg.env.test_tracks:
         raise ValueError(
             f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "

@@ -443,3 +443,21 @@ def test_a_launch_removes_the_temporary_folders_of_dead_owners(make_env, tmp_pat
         (folder / "local").mkdir(parents=True)
     make_env()
     assert not stale.exists() and mine.exists()
+
+
+def test_continuous_controls_drive_torcs_as_the_same_table_row(make_env):
+    """TORCS is deterministic: a table row given as controls drives exactly as its index."""
+    discrete, continuous = make_env(), make_env(actions="continuous")
+    check_env_specs(continuous, seed=0)
+    rollouts = []
+    for env, action in ((discrete, torch.tensor(4)), (continuous, torch.tensor([0.0, 0.6]))):
+        td = env.reset()
+        speeds = []
+        for _ in range(40):
+            td = env.step(td.set("action", action))["next"].clone()
+            speeds.append(td["state", "speed_mps"].item())
+        rollouts.append(speeds)
+    assert rollouts[0] == rollouts[1]
+    assert rollouts[0][-1] > 5
+    with pytest.raises(ValueError, match=r"out of \[-1.0, 1.0\]"):
+        continuous.step(continuous.reset().set("action", torch.tensor([0.0, 2.0])))

@@ -16,7 +16,13 @@ import torch
 from tensordict import NestedKey, TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import action_table, step_action, validate_action
+from torchrl_srl.envs.actions import (
+    action_table,
+    step_action,
+    validate_action,
+    validate_action_mode,
+    validate_controls,
+)
 from torchrl_srl.envs.closing import EnvClosedError
 from torchrl_srl.envs.constants import (
     ANGLE_KEY,
@@ -67,6 +73,8 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             (speed 0, so the episode ends once the grace period is over). Real circuits (and
             TORCS's) are walled; without a barrier a car could leave the road arbitrarily far and
             the |d_c| term of eq. (12) would grow without bound.
+        actions: ``"discrete"`` (the paper's six actions) or ``"continuous"`` (steering and
+            acceleration/brake in [-1, 1], as TORCS takes them).
         start_noise: draw the start's lateral offset (up to 10% of the half width) and heading
             (up to 3 degrees) from the env's seed; ``False`` starts exactly on the centre line.
 
@@ -78,7 +86,8 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
     (``track_pos``, +-1 at the edges, positive left), alpha (``angle``, car heading minus track
     heading), speed, distance from the start line, curvature (1/m, positive left) 0/50/100 m ahead.
 
-    Action: ``Categorical(6)`` into :data:`torchrl_srl.envs.actions.ACTION_TABLE`. Reward: eq. (12)
+    Action: ``Categorical(6)`` into :data:`torchrl_srl.envs.actions.ACTION_TABLE`, or with
+    ``actions="continuous"`` a ``Bounded`` (B, 2) (steer, accel/brake) in [-1, 1]. Reward: eq. (12)
     after the step. ``terminated``: wrong way (cos alpha < 0), stopped after the grace period, or
     lap complete (driven one lap length along the track since the episode began); ``truncated``:
     the step limit. Partial resets through ``"_reset"`` re-draw only the cars being reset.
@@ -133,8 +142,10 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         random_start: bool = False,
         start_noise: bool = True,
         runoff_m: float = 5.0,
+        actions: str = "discrete",
     ) -> None:
         batch = _batch_size(batch_size)
+        self.actions = validate_action_mode(actions)
         if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
         super().__init__(device=torch.device(device or "cpu"), batch_size=batch)
@@ -190,7 +201,7 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         self._placed: torch.Tensor | None = None
         self.observation_spec = make_observation_spec(batch, pixels=self.pixels, device=dev)
         self._observation_keys = tuple(self.observation_spec.keys(True, True))
-        self.action_spec = make_action_spec(batch, device=dev)
+        self.action_spec = make_action_spec(batch, device=dev, actions=self.actions)
         self.reward_spec = make_reward_spec(batch, device=dev)
         self.done_spec = make_done_spec(batch, device=dev)
 
@@ -284,16 +295,13 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
         if self._closed:
             raise EnvClosedError(self)
         action = step_action(tensordict)
-        # On CPU an index out of range fails the inputs' lookup (index_select checks its
-        # indices), before anything changed: the range check then runs only for its error. On
-        # CUDA the lookup would not fail cleanly, so the check runs first.
-        on_cpu = self.device.type == "cpu"
-        action = validate_action(action, self.batch_size, check_range=not on_cpu)
-        try:
-            inputs = dynamics.select_inputs(self._control_inputs, action, self._on_road)
-        except RuntimeError:
-            validate_action(action, self.batch_size)  # raises the ValueError naming the value
-            raise
+        if self.actions == "continuous":
+            steer, accel_brake = validate_controls(action, self.batch_size)
+            inputs = dynamics.control_inputs(
+                steer.to(torch.float64), accel_brake, self._on_road, self.car_params
+            )
+        else:
+            inputs = self._discrete_inputs(action)
         self._car = dynamics.integrate(self._car, inputs, self.car_params, self.dt_s)
         s_before = self._s
         car, index, s, track_pos, angle = self._locate()
@@ -338,6 +346,19 @@ class ProceduralRacingEnv(CompleteStepMixin, EnvBase):
             truncated=truncated.unsqueeze(-1),
             done=done.unsqueeze(-1),
         )
+
+    def _discrete_inputs(self, action: torch.Tensor) -> torch.Tensor:
+        """The dynamics' inputs of the six actions: one lookup in the (action, surface) table."""
+        # On CPU an index out of range fails the inputs' lookup (index_select checks its
+        # indices), before anything changed: the range check then runs only for its error. On
+        # CUDA the lookup would not fail cleanly, so the check runs first.
+        on_cpu = self.device.type == "cpu"
+        action = validate_action(action, self.batch_size, check_range=not on_cpu)
+        try:
+            return dynamics.select_inputs(self._control_inputs, action, self._on_road)
+        except RuntimeError:
+            validate_action(action, self.batch_size)  # raises the ValueError naming the value
+            raise
 
     def _start_episodes(self, mask: torch.Tensor | None) -> None:
         """New episodes for the cars in ``mask`` (B,) bool (all when None), from the env's seed."""

@@ -29,7 +29,14 @@ from tensordict import TensorDict
 from torchrl.data import Composite, TensorSpec, Unbounded
 from torchrl.envs import EnvBase
 
-from torchrl_srl.envs.actions import ACTION_TABLE, NUM_ACTIONS, step_action, validate_action
+from torchrl_srl.envs.actions import (
+    ACTION_TABLE,
+    NUM_ACTIONS,
+    step_action,
+    validate_action,
+    validate_action_mode,
+    validate_controls,
+)
 from torchrl_srl.envs.closing import EnvClosedError
 from torchrl_srl.envs.constants import (
     CAR_DIM,
@@ -122,6 +129,8 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             shared 2-core VM, where handing a 64x64 frame to other threads costs more than it saves.
         install_prefix: where the installer put TORCS's private files (default: its default).
         device: where the output tensors live.
+        actions: ``"discrete"`` (the paper's six actions) or ``"continuous"``: a float32 (2,)
+            (steering, acceleration/brake) in [-1, 1], handed to TORCS as they are.
 
     The car starts at TORCS's grid position; physics is deterministic, so episodes differ by the
     actions only (``set_seed`` is accepted for the TorchRL interface and has nothing to draw).
@@ -150,7 +159,9 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         render_threads: int = 0,
         install_prefix: str | None = None,
         device: torch.device | str | None = None,
+        actions: str = "discrete",
     ) -> None:
+        validate_action_mode(actions)
         if not isinstance(pixels, bool):
             raise ValueError(f"pixels must be a bool, got {pixels!r}")
         if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
@@ -202,6 +213,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
         self._install: TorcsInstall = load_install(install_prefix)
         super().__init__(device=device, batch_size=torch.Size([]))
         self.track = track
+        self.actions = actions
         self.frame_skip = frame_skip
         self.rules = rules if rules is not None else TerminationRules()
         self.receive_timeout_s = float(receive_timeout_s)
@@ -227,7 +239,7 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
             extra={SCR_KEY: make_scr_spec(named_scr, self.device)},
             device=self.device,
         )
-        self.action_spec = make_action_spec((), self.device)
+        self.action_spec = make_action_spec((), self.device, actions=actions)
         self.reward_spec = make_reward_spec((), self.device)
         self.done_spec = make_done_spec((), self.device)
 
@@ -278,11 +290,14 @@ class TorcsEnv(CompleteStepMixin, EnvBase):
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
         action = step_action(tensordict)
-        # Fast path for the canonical int64 scalar; anything else goes through the shared check.
-        index = action.item() if action.dtype is torch.int64 and action.dim() == 0 else -1
-        if not 0 <= index < NUM_ACTIONS:
-            index = int(validate_action(action, ()))
-        steer, accel_brake = ACTION_TABLE[index]
+        if self.actions == "continuous":
+            steer, accel_brake = (float(c) for c in validate_controls(action, ()))
+        else:
+            # Fast path for the canonical int64 scalar; anything else goes through the check.
+            index = action.item() if action.dtype is torch.int64 and action.dim() == 0 else -1
+            if not 0 <= index < NUM_ACTIONS:
+                index = int(validate_action(action, ()))
+            steer, accel_brake = ACTION_TABLE[index]
         link = self._open_link()
         obs = link.act(steer, max(accel_brake, 0.0), max(-accel_brake, 0.0))
         if not isinstance(obs, protocol.Observation):
