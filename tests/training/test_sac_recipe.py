@@ -34,7 +34,12 @@ def test_plain_sac_runs_the_protocol_and_its_checkpoint_resumes(smoke_config, tm
     assert result["env_steps"] == cfg.total_steps and result["num_updates"] > 0
     assert (tmp_path / "eval.jsonl").exists() and (tmp_path / "model.pt").exists()
     # Resuming the finished run loads every saved component (SAC's critics and alpha included).
-    resumed = train(smoke_config("sac_torcs", f"resume={tmp_path}"), tmp_path)
+    resumed = train(
+        smoke_config(
+            "sac_torcs", "env.modalities=[track,car]", "srl.terms=[]", f"resume={tmp_path}"
+        ),
+        tmp_path,
+    )
     assert resumed["env_steps"] == result["env_steps"]
     assert resumed["num_updates"] == result["num_updates"]
 

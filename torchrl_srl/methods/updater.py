@@ -246,6 +246,8 @@ class Updater:
             )
         self.optimizer.step()
         self.num_updates += 1
+        for key, value in losses.items():
+            metrics[key].append(value.detach())
 
     def rl_phase(self, batches: Sequence[TensorDictBase], metrics: dict) -> None:
         for batch in batches:
