@@ -7,14 +7,16 @@ defaults:
 seeds: 2                   # §IV: "two trials per training track" (8 train, 24 test runs a variant)
 results_root: results      # runs go to <results_root>/<experiment>-<budget>/<variant>/<track>/seed<N>
 variants: null             # a list of the experiment's variants to run only those; null: all
-train_tracks: null         # a list of track1..track4 to train on only those; null: all four
+track_set: procedural      # the recipes' track set (tracks/<name>.yaml: its pool); torcs: real TORCS
+modalities: null           # e.g. [track,car]: every run's env.modalities; null: the recipes' three
+train_tracks: null         # a list of the pool's tracks to train on only those; null: all four
 run_id: null               # set by reproduce for each job it launches: the run that job makes
 
 hydra:
   job:
     chdir: false
   run:
-    dir: ${results_root}/${experiment.name}-${hydra:runtime.choices.budget}/launches/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${results_root}/launches/${experiment.name}-${track_set}-${hydra:runtime.choices.budget}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:                   # each job's log: launches/<date_time>/<job number>/
     dir: ${hydra.run.dir}
     subdir: ${hydra.job.num}

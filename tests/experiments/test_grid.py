@@ -2,6 +2,7 @@ import pytest
 
 from tests.experiments.conftest import CONFIG_DIR
 from torchrl_srl.experiments.grid import expand_grid, experiment_names, load_experiment
+from torchrl_srl.experiments.manifest import read_manifest, write_manifest
 
 
 def _grid(name, tmp_path, **kwargs):
@@ -75,3 +76,41 @@ def test_csrl_and_fig5_variants(tmp_path):
 def test_unknown_names_list_the_known_ones(call, named, tmp_path):
     with pytest.raises(ValueError, match=named):
         call(tmp_path)
+
+
+def test_a_track_set_brings_its_own_pool_folder_and_recipe_group(tmp_path):
+    runs = _grid("fig3", tmp_path, tracks="torcs")
+    assert len(runs) == 4 * 4 * 2
+    rl = next(r for r in runs if r.run_id == "fig3-torcs-short/rl/e-track-3/seed0")
+    assert set(rl.overrides) >= {
+        "tracks=torcs",
+        "env.train_track=e-track-3",
+        "env.test_tracks=[g-track-1,e-track-2,e-track-4]",
+    }
+    assert {r.train_track for r in runs} == {"g-track-1", "e-track-2", "e-track-3", "e-track-4"}
+    # The stand-in keeps its folder names: results committed before track sets stay valid.
+    assert all(r.run_id.startswith("fig3-short/") for r in _grid("fig3", tmp_path))
+
+
+def test_an_unknown_track_set_or_a_track_outside_its_pool_lists_the_known_ones(tmp_path):
+    with pytest.raises(ValueError, match=r"unknown tracks 'nurburgring'.*'procedural', 'torcs'"):
+        _grid("fig3", tmp_path, tracks="nurburgring")
+    with pytest.raises(ValueError, match=r"unknown train tracks \['track1'\].*g-track-1"):
+        _grid("fig3", tmp_path, tracks="torcs", train_tracks=["track1"])
+
+
+def test_modalities_reach_every_run_and_a_folder_keeps_the_sensors_it_was_launched_with(tmp_path):
+    runs = _grid("fig3", tmp_path, tracks="torcs", modalities=["track", "car"])
+    assert all("env.modalities=[track,car]" in r.overrides for r in runs)
+    assert not any(
+        o.startswith("env.modalities") for r in _grid("fig3", tmp_path) for o in r.overrides
+    )
+    experiment = load_experiment(CONFIG_DIR, "fig3")
+    folder = tmp_path / "fig3-torcs-short"
+    write_manifest(
+        folder, tmp_path, experiment, runs, budget="short", seeds=2, modalities=["track", "car"]
+    )
+    assert read_manifest(folder).modalities == ["track", "car"]
+    # Relaunching with the camera would count the camera-less runs as complete: refused.
+    with pytest.raises(ValueError, match=r"modalities=\['track', 'car'\], not None"):
+        write_manifest(folder, tmp_path, experiment, runs, budget="short", seeds=2)

@@ -4,9 +4,14 @@ An experiment lists variants; each variant is a recipe config plus overrides, or
 <experiment>``, which names the run of the same variant in that experiment (fig4's K = 16 is
 fig3's ``rl``: the same config is never run twice). A grid is variant x train track x seed, each
 train track tested on the other three of :data:`TRACK_POOL` (§IV). A run's identity (the
-experiment that owns its variant, variant, train track, seed, budget) decides its directory::
+experiment that owns its variant, variant, train track, seed, budget and track set) decides its
+directory::
 
-    <results_root>/<owner>-<budget>/<variant>/<train track>/seed<N>
+    <results_root>/<owner>-<budget>/<variant>/<train track>/seed<N>          # the stand-in
+    <results_root>/<owner>-<tracks>-<budget>/<variant>/<train track>/seed<N>  # e.g. tracks=torcs
+
+The track set is a recipe ``tracks`` config (``recipes/config/tracks/<tracks>.yaml``): its
+train track and test tracks are the pool.
 
 An experiment with ``shared_dataset: true`` (fig6) also has one collection run,
 ``<owner>-<budget>/dataset``, that every pre-training run reads (``pretrain.dataset``).
@@ -21,6 +26,8 @@ from omegaconf import DictConfig, OmegaConf
 
 #: §IV: "a pool of four tracks for training and testing"; train on one, test on the other three.
 TRACK_POOL = ("track1", "track2", "track3", "track4")
+#: The recipes' default track set (``recipes/config/tracks/procedural.yaml``), whose pool is above.
+DEFAULT_TRACKS = "procedural"
 #: The recipe whose runs are three stages (collect, pre-train, train), records under ``train/``.
 PRETRAIN_RECIPE = "pretrain_torcs"
 DATASET_ID = "dataset"
@@ -82,8 +89,20 @@ def resolve_variant(
         experiment = load_experiment(config_dir, definition["from"])
 
 
-def folder_name(experiment: str, budget: str) -> str:
-    return f"{experiment}-{budget}"
+def folder_name(experiment: str, budget: str, tracks: str = DEFAULT_TRACKS) -> str:
+    if tracks == DEFAULT_TRACKS:
+        return f"{experiment}-{budget}"
+    return f"{experiment}-{tracks}-{budget}"
+
+
+def track_pool(config_dir: Path, tracks: str) -> tuple[str, ...]:
+    """The pool of the recipes' track set ``tracks``: its train track, then its test tracks."""
+    path = config_dir / "tracks" / f"{tracks}.yaml"
+    if not path.exists():
+        known = sorted(p.stem for p in (config_dir / "tracks").glob("*.yaml"))
+        raise ValueError(f"unknown tracks {tracks!r}: expected one of {known}")
+    env = OmegaConf.load(path).env
+    return (env.train_track, *env.test_tracks)
 
 
 def expand_grid(
@@ -95,11 +114,15 @@ def expand_grid(
     results_root: Path,
     variants: list[str] | None = None,
     train_tracks: list[str] | None = None,
+    tracks: str = DEFAULT_TRACKS,
+    modalities: list[str] | None = None,
 ) -> list[RunSpec]:
     """Every run of ``experiment``, the shared dataset first.
 
     ``variants`` and ``train_tracks`` restrict the grid to those (a partial grid; each train
-    track is still tested on the other three of the pool).
+    track is still tested on the other three of the pool). ``tracks`` names the track set
+    (:func:`track_pool`); every run gets ``tracks=<tracks>``, and ``env.modalities=[...]`` when
+    ``modalities`` is given (the folder's manifest records it: see ``launch_pending``).
 
     ``results_root`` only enters the overrides that name another run's directory (the shared
     dataset); identities and ``run_id`` stay relative to it.
@@ -107,26 +130,31 @@ def expand_grid(
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds must be a positive int, got {seeds!r}")
     chosen = list(experiment.variants) if variants is None else list(variants)
-    tracks = list(TRACK_POOL) if train_tracks is None else list(train_tracks)
-    unknown = [t for t in tracks if t not in TRACK_POOL]
+    pool = track_pool(config_dir, tracks)
+    train_on = list(pool) if train_tracks is None else list(train_tracks)
+    unknown = [t for t in train_on if t not in pool]
     if unknown:
-        raise ValueError(f"unknown train tracks {unknown}: expected some of {list(TRACK_POOL)}")
+        raise ValueError(f"unknown train tracks {unknown}: expected some of {list(pool)}")
+    folder = {}  # owner -> its folder name
     runs: list[RunSpec] = []
     for variant in chosen:
         owner, definition = resolve_variant(config_dir, experiment, variant)
         recipe = definition.recipe
-        overrides = [*definition.get("overrides", []), f"budget={budget}"]
+        overrides = [*definition.get("overrides", []), f"budget={budget}", f"tracks={tracks}"]
+        if modalities is not None:
+            overrides.append(f"env.modalities=[{','.join(modalities)}]")
+        folder[owner] = folder_name(owner, budget, tracks)
         if recipe == PRETRAIN_RECIPE:
-            dataset = dataset_spec(owner, budget)
+            dataset = dataset_spec(owner, budget, tracks)
             if dataset not in runs:
                 runs.insert(0, dataset)
             overrides.append(f"pretrain.dataset='{Path(results_root) / dataset.run_id}'")
         for seed in range(seeds):
-            for train_track in tracks:
-                tests = ",".join(t for t in TRACK_POOL if t != train_track)
+            for train_track in train_on:
+                tests = ",".join(t for t in pool if t != train_track)
                 runs.append(
                     RunSpec(
-                        run_id=f"{folder_name(owner, budget)}/{variant}/{train_track}/seed{seed}",
+                        run_id=f"{folder[owner]}/{variant}/{train_track}/seed{seed}",
                         recipe=recipe,
                         overrides=(
                             *overrides,
@@ -142,12 +170,12 @@ def expand_grid(
     return runs
 
 
-def dataset_spec(owner: str, budget: str) -> RunSpec:
+def dataset_spec(owner: str, budget: str, tracks: str = DEFAULT_TRACKS) -> RunSpec:
     """The one collection run a pre-training grid shares (seed 0; the pretrain config's track)."""
     return RunSpec(
-        run_id=f"{folder_name(owner, budget)}/{DATASET_ID}",
+        run_id=f"{folder_name(owner, budget, tracks)}/{DATASET_ID}",
         recipe=PRETRAIN_RECIPE,
-        overrides=(f"budget={budget}", "seed=0"),
+        overrides=(f"budget={budget}", f"tracks={tracks}", "seed=0"),
         variant=DATASET_ID,
         train_track=None,
         seed=0,

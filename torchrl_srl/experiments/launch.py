@@ -51,15 +51,29 @@ def grid_of(cfg: DictConfig, config_dir: Path) -> tuple[Path, str, list[RunSpec]
         results_root=root,
         variants=variants,
         train_tracks=tracks,
+        tracks=cfg.track_set,
+        modalities=_modalities(cfg),
     )
     return root, budget, runs
+
+
+def _modalities(cfg: DictConfig) -> list[str] | None:
+    return None if cfg.modalities is None else list(cfg.modalities)
 
 
 def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -> None:
     """Launch every run of the grid that is not complete; raises naming the runs that failed."""
     root, budget, runs = grid_of(cfg, config_dir)
-    folder = root / folder_name(cfg.experiment.name, budget)
-    write_manifest(folder, root, cfg.experiment, runs, budget=budget, seeds=cfg.seeds)
+    folder = root / folder_name(cfg.experiment.name, budget, cfg.track_set)
+    write_manifest(
+        folder,
+        root,
+        cfg.experiment,
+        runs,
+        budget=budget,
+        seeds=cfg.seeds,
+        modalities=_modalities(cfg),
+    )
     pending = [run for run in runs if run_state(root, run) is not RunState.COMPLETE]
     log.info(
         "%s: %d runs, %d complete, %d to launch into %s",

@@ -26,13 +26,25 @@ def write_manifest(
     *,
     budget: str,
     seeds: int,
+    modalities: list[str] | None = None,
 ) -> Path:
+    """Write the folder's manifest; refuses a folder whose runs were launched with other sensors
+    (its complete runs would otherwise count as this launch's)."""
+    path = folder / MANIFEST
+    if path.exists():
+        before = OmegaConf.load(path).get("modalities")
+        if before != modalities:
+            raise ValueError(
+                f"{folder} holds runs launched with modalities={before}, not {modalities}: "
+                "launch with the same modalities, or into another results_root"
+            )
     folder.mkdir(parents=True, exist_ok=True)
     manifest = {
         "experiment": experiment.name,
         "figure": experiment.figure,
         "budget": budget,
         "seeds": seeds,
+        "modalities": modalities,  # null: each recipe's own (all three sensors)
         "variants": [v for v in experiment.variants if any(r.variant == v for r in runs)],
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
         "runs": [
@@ -46,7 +58,6 @@ def write_manifest(
             if run.variant != DATASET_ID
         ],
     }
-    path = folder / MANIFEST
     OmegaConf.save(OmegaConf.create(manifest), path)
     return path
 
