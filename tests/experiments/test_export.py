@@ -1,0 +1,47 @@
+"""Exporting a results folder keeps what the report and a re-evaluation need, nothing more."""
+
+import torch
+
+from tests.experiments.conftest import CONFIG_DIR
+from tests.training.conftest import load_config
+from torchrl_srl.experiments.export import BEST_PARAMETERS, RECORDS, export_folder
+from torchrl_srl.experiments.grid import expand_grid, load_experiment
+from torchrl_srl.experiments.manifest import read_manifest, write_manifest
+from torchrl_srl.training import train
+
+
+def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_rest(tmp_path):
+    root, dest = tmp_path / "results", tmp_path / "git" / "fig3-smoke"
+    experiment = load_experiment(CONFIG_DIR, "fig3")
+    runs = expand_grid(
+        CONFIG_DIR,
+        experiment,
+        seeds=1,
+        budget="smoke",
+        results_root=root,
+        variants=["rl"],
+        train_tracks=["track1", "track2"],
+    )
+    folder = root / "fig3-smoke"
+    write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    done = root / runs[0].run_id
+    cfg = load_config(
+        "rl_torcs", "budget=smoke", "logger.progress_bar=false", "env.modalities=[track,car]"
+    )
+    train(cfg, done)
+    (root / runs[1].run_id / "checkpoints").mkdir(parents=True)  # a run still going
+
+    exported, pending = export_folder(folder, dest)
+
+    assert exported == ["rl/track1/seed0"] and pending == ["rl/track2/seed0"]
+    copied = dest / "rl" / "track1" / "seed0"
+    assert sorted(p.name for p in copied.iterdir()) == sorted([*RECORDS, BEST_PARAMETERS])
+    for name in RECORDS:
+        assert (copied / name).read_bytes() == (done / name).read_bytes()
+    best = torch.load(copied / BEST_PARAMETERS, weights_only=False)
+    latest = done / "checkpoints" / (done / "checkpoints" / "latest").read_text().strip()
+    saved = torch.load(latest / "state.pt", weights_only=False)["best"]
+    assert best["best_mean_reward"] == saved["best_mean_reward"]
+    assert all(torch.equal(best["state"][k], v) for k, v in saved["state"].items())
+    assert read_manifest(dest).runs == read_manifest(folder).runs
+    assert export_folder(folder, dest) == ([], ["rl/track2/seed0"])  # nothing twice

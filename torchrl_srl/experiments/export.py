@@ -1,0 +1,76 @@
+"""Copy a results folder's small records into a folder meant for git.
+
+    python -m torchrl_srl.experiments.export /scratch/results/fig3-torcs-40k results/fig3-torcs-40k
+
+For every complete run (``model.pt`` exists) it copies ``config.yaml``, ``episodes.jsonl`` and
+``eval.jsonl`` and writes ``best_parameters.pt``: the best-so-far parameters the last evaluation
+ran (from the last checkpoint), so that anyone can evaluate them on other tracks. The folder's
+manifest (``experiment.yaml``) comes along, so the copy is what
+:mod:`~torchrl_srl.experiments.report` reads. Checkpoints, replay buffers and TensorBoard files
+stay behind. Runs already exported are skipped; runs not complete yet are listed and left out, so
+exporting after each finished run accumulates a campaign.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+import torch
+
+from torchrl_srl.experiments.manifest import MANIFEST, read_manifest
+from torchrl_srl.training.checkpoint import Checkpointer
+
+RECORDS = ("config.yaml", "episodes.jsonl", "eval.jsonl")
+BEST_PARAMETERS = "best_parameters.pt"
+
+
+def export_run(run_dir: Path, dest: Path) -> None:
+    """``run_dir``'s records and best parameters into ``dest`` (written last: it marks the copy)."""
+    latest = Checkpointer(run_dir, {}).latest()
+    if latest is None:
+        raise FileNotFoundError(f"{run_dir} has no checkpoint to take the best parameters from")
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in RECORDS:
+        shutil.copy2(run_dir / name, dest / name)
+    best = torch.load(latest / "state.pt", map_location="cpu", weights_only=False)["best"]
+    partial = dest / f"{BEST_PARAMETERS}.partial"
+    torch.save({"best_mean_reward": best["best_mean_reward"], "state": best["state"]}, partial)
+    partial.replace(dest / BEST_PARAMETERS)
+
+
+def export_folder(folder: Path, dest: Path) -> tuple[list[str], list[str]]:
+    """Export every complete run of the results ``folder``; returns (exported, not complete)."""
+    folder, dest = Path(folder), Path(dest)
+    manifest = read_manifest(folder)
+    exported, pending = [], []
+    for run in manifest.runs:
+        source = (folder / run.dir).resolve()
+        if not (source / "model.pt").exists():
+            pending.append(run.dir)
+            continue
+        target = dest / run.dir
+        if not (target / BEST_PARAMETERS).exists():
+            export_run(source, target)
+            exported.append(run.dir)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(folder / MANIFEST, dest / MANIFEST)
+    return exported, pending
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folder", type=Path, help="a results folder written by reproduce.py")
+    parser.add_argument("dest", type=Path, help="where the small records go (e.g. in git)")
+    args = parser.parse_args(argv)
+    exported, pending = export_folder(args.folder, args.dest)
+    for run in exported:
+        print(f"exported {run}")
+    if pending:
+        print(f"not complete yet, left out: {pending}")
+    print(f"export: {len(exported)} runs exported, {len(pending)} not complete, into {args.dest}")
+
+
+if __name__ == "__main__":
+    main()
