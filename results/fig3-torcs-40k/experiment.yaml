@@ -1,0 +1,28 @@
+experiment: fig3
+figure: fig3
+budget: 40k
+seeds: 1
+modalities:
+- track
+- car
+variants:
+- rl
+- alt
+compare:
+- - sim
+  - rl
+- - alt
+  - rl
+- - alt
+  - sim
+- - alt
+  - alt_noqfix
+runs:
+- variant: rl
+  train_track: g-track-1
+  seed: 0
+  dir: rl/g-track-1/seed0
+- variant: alt
+  train_track: g-track-1
+  seed: 0
+  dir: alt/g-track-1/seed0
