@@ -6,8 +6,8 @@ modalities:
 - track
 - car
 variants:
-- rl
-- alt
+- sim
+- alt_noqfix
 compare:
 - - sim
   - rl
@@ -18,11 +18,11 @@ compare:
 - - alt
   - alt_noqfix
 runs:
-- variant: rl
+- variant: sim
   train_track: g-track-1
   seed: 0
-  dir: rl/g-track-1/seed0
-- variant: alt
+  dir: sim/g-track-1/seed0
+- variant: alt_noqfix
   train_track: g-track-1
   seed: 0
-  dir: alt/g-track-1/seed0
+  dir: alt_noqfix/g-track-1/seed0
