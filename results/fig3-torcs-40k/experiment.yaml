@@ -5,9 +5,6 @@ seeds: 1
 modalities:
 - track
 - car
-variants:
-- sim
-- alt_noqfix
 compare:
 - - sim
   - rl
@@ -17,11 +14,24 @@ compare:
   - sim
 - - alt
   - alt_noqfix
+variants:
+- rl
+- sim
+- alt
+- alt_noqfix
 runs:
+- variant: rl
+  train_track: g-track-1
+  seed: 0
+  dir: rl/g-track-1/seed0
 - variant: sim
   train_track: g-track-1
   seed: 0
   dir: sim/g-track-1/seed0
+- variant: alt
+  train_track: g-track-1
+  seed: 0
+  dir: alt/g-track-1/seed0
 - variant: alt_noqfix
   train_track: g-track-1
   seed: 0

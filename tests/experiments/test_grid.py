@@ -114,3 +114,19 @@ def test_modalities_reach_every_run_and_a_folder_keeps_the_sensors_it_was_launch
     # Relaunching with the camera would count the camera-less runs as complete: refused.
     with pytest.raises(ValueError, match=r"modalities=\['track', 'car'\], not None"):
         write_manifest(folder, tmp_path, experiment, runs, budget="short", seeds=2)
+
+
+def test_a_launch_of_some_variants_adds_to_the_folders_manifest_instead_of_replacing_it(tmp_path):
+    experiment = load_experiment(CONFIG_DIR, "fig3")
+    folder = tmp_path / "fig3-short"
+    for variant in ("alt", "rl"):
+        runs = _grid("fig3", tmp_path, variants=[variant], train_tracks=["track1"])
+        write_manifest(folder, tmp_path, experiment, runs, budget="short", seeds=2)
+    manifest = read_manifest(folder)
+    assert list(manifest.variants) == ["rl", "alt"]  # the experiment's order
+    assert [r.dir for r in manifest.runs] == [
+        "rl/track1/seed0",
+        "rl/track1/seed1",
+        "alt/track1/seed0",
+        "alt/track1/seed1",
+    ]

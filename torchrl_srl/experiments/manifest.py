@@ -28,11 +28,16 @@ def write_manifest(
     seeds: int,
     modalities: list[str] | None = None,
 ) -> Path:
-    """Write the folder's manifest; refuses a folder whose runs were launched with other sensors
-    (its complete runs would otherwise count as this launch's)."""
+    """Write the folder's manifest: the runs of every launch into it so far, this one's added
+    (a launch of some variants or tracks does not drop the others'). Refuses a folder whose runs
+    were launched with other sensors (its complete runs would otherwise count as this launch's).
+    """
     path = folder / MANIFEST
+    earlier = []
     if path.exists():
-        before = OmegaConf.load(path).get("modalities")
+        previous = OmegaConf.load(path)
+        earlier = OmegaConf.to_container(previous.runs)
+        before = previous.get("modalities")
         if before != modalities:
             raise ValueError(
                 f"{folder} holds runs launched with modalities={before}, not {modalities}: "
@@ -45,19 +50,26 @@ def write_manifest(
         "budget": budget,
         "seeds": seeds,
         "modalities": modalities,  # null: each recipe's own (all three sensors)
-        "variants": [v for v in experiment.variants if any(r.variant == v for r in runs)],
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
-        "runs": [
-            {
-                "variant": run.variant,
-                "train_track": run.train_track,
-                "seed": run.seed,
-                "dir": os.path.relpath(results_root / run.run_id / run.records_subdir, folder),
-            }
-            for run in runs
-            if run.variant != DATASET_ID
-        ],
     }
+    launched = [
+        {
+            "variant": run.variant,
+            "train_track": run.train_track,
+            "seed": run.seed,
+            "dir": os.path.relpath(results_root / run.run_id / run.records_subdir, folder),
+        }
+        for run in runs
+        if run.variant != DATASET_ID
+    ]
+    dirs = {run["dir"] for run in launched}
+    all_runs = [run for run in earlier if run["dir"] not in dirs] + launched
+    manifest["variants"] = [
+        v for v in experiment.variants if any(r["variant"] == v for r in all_runs)
+    ]
+    manifest["runs"] = sorted(
+        all_runs, key=lambda r: (manifest["variants"].index(r["variant"]), r["seed"], r["dir"])
+    )
     OmegaConf.save(OmegaConf.create(manifest), path)
     return path
 
