@@ -21,6 +21,10 @@ variants:
 - alt_noqfix
 runs:
 - variant: rl
+  train_track: e-track-2
+  seed: 0
+  dir: rl/e-track-2/seed0
+- variant: rl
   train_track: g-track-1
   seed: 0
   dir: rl/g-track-1/seed0
@@ -28,6 +32,10 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: sim/g-track-1/seed0
+- variant: alt
+  train_track: e-track-2
+  seed: 0
+  dir: alt/e-track-2/seed0
 - variant: alt
   train_track: g-track-1
   seed: 0
