@@ -64,3 +64,12 @@ def test_a_killed_pretraining_run_resumes_as_a_whole(tmp_path):
     assert job_overrides(tmp_path, spec)[-1] == f"resume='{run}'"
     (run / "train" / "model.pt").write_bytes(b"")
     assert run_state(tmp_path, spec) is RunState.COMPLETE
+
+
+def test_an_exported_run_is_complete_so_a_launch_into_committed_results_keeps_them(tmp_path):
+    run = tmp_path / SPEC.run_id
+    run.mkdir(parents=True)
+    (run / "episodes.jsonl").write_text('{"episode": 0}\n')
+    (run / "best_parameters.pt").write_bytes(b"")
+    assert run_state(tmp_path, SPEC) is RunState.COMPLETE
+    assert (run / "episodes.jsonl").exists()

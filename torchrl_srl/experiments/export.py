@@ -20,10 +20,11 @@ from pathlib import Path
 import torch
 
 from torchrl_srl.experiments.manifest import MANIFEST, read_manifest
+from torchrl_srl.experiments.status import EXPORTED_MARK
 from torchrl_srl.training.checkpoint import Checkpointer
 
 RECORDS = ("config.yaml", "episodes.jsonl", "eval.jsonl")
-BEST_PARAMETERS = "best_parameters.pt"
+BEST_PARAMETERS = EXPORTED_MARK
 
 
 def export_run(run_dir: Path, dest: Path) -> None:

@@ -1,6 +1,6 @@
 """Which runs of a grid are complete, which can resume, which start afresh.
 
-A run is complete when its ``model.pt`` exists: :func:`~torchrl_srl.training.train` writes it
+A run is complete when its ``model.pt`` exists (or, exported for git, its ``best_parameters.pt``): :func:`~torchrl_srl.training.train` writes it
 only after the last evaluation and checkpoint. A run with a checkpoint but no ``model.pt`` was
 killed and resumes from that checkpoint (``resume=<run dir>``). A run killed before its first
 checkpoint has nothing to resume; its partial records are removed so that the fresh run does
@@ -15,6 +15,9 @@ import shutil
 from pathlib import Path
 
 from torchrl_srl.experiments.grid import RunSpec
+
+#: What ``torchrl_srl.experiments.export`` writes last into a run it copies.
+EXPORTED_MARK = "best_parameters.pt"
 
 log = logging.getLogger(__name__)
 
@@ -31,7 +34,9 @@ def records_dir(results_root: Path, spec: RunSpec) -> Path:
 
 def run_state(results_root: Path, spec: RunSpec) -> RunState:
     records = records_dir(results_root, spec)
-    if (records / "model.pt").exists():
+    # An exported run (committed records and best parameters, no model.pt) is complete too:
+    # launching into a folder of committed results must never restart and clear it.
+    if (records / "model.pt").exists() or (records / EXPORTED_MARK).exists():
         return RunState.COMPLETE
     if (records / "checkpoints" / "latest").exists():
         return RunState.RESUMABLE
