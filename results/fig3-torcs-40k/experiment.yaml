@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: 40k
-seeds: 1
+seeds: 2
 modalities:
 - track
 - car
@@ -25,22 +25,126 @@ runs:
   seed: 0
   dir: rl/e-track-2/seed0
 - variant: rl
+  train_track: e-track-3
+  seed: 0
+  dir: rl/e-track-3/seed0
+- variant: rl
+  train_track: e-track-4
+  seed: 0
+  dir: rl/e-track-4/seed0
+- variant: rl
   train_track: g-track-1
   seed: 0
   dir: rl/g-track-1/seed0
+- variant: rl
+  train_track: e-track-2
+  seed: 1
+  dir: rl/e-track-2/seed1
+- variant: rl
+  train_track: e-track-3
+  seed: 1
+  dir: rl/e-track-3/seed1
+- variant: rl
+  train_track: e-track-4
+  seed: 1
+  dir: rl/e-track-4/seed1
+- variant: rl
+  train_track: g-track-1
+  seed: 1
+  dir: rl/g-track-1/seed1
+- variant: sim
+  train_track: e-track-2
+  seed: 0
+  dir: sim/e-track-2/seed0
+- variant: sim
+  train_track: e-track-3
+  seed: 0
+  dir: sim/e-track-3/seed0
+- variant: sim
+  train_track: e-track-4
+  seed: 0
+  dir: sim/e-track-4/seed0
 - variant: sim
   train_track: g-track-1
   seed: 0
   dir: sim/g-track-1/seed0
+- variant: sim
+  train_track: e-track-2
+  seed: 1
+  dir: sim/e-track-2/seed1
+- variant: sim
+  train_track: e-track-3
+  seed: 1
+  dir: sim/e-track-3/seed1
+- variant: sim
+  train_track: e-track-4
+  seed: 1
+  dir: sim/e-track-4/seed1
+- variant: sim
+  train_track: g-track-1
+  seed: 1
+  dir: sim/g-track-1/seed1
 - variant: alt
   train_track: e-track-2
   seed: 0
   dir: alt/e-track-2/seed0
 - variant: alt
+  train_track: e-track-3
+  seed: 0
+  dir: alt/e-track-3/seed0
+- variant: alt
+  train_track: e-track-4
+  seed: 0
+  dir: alt/e-track-4/seed0
+- variant: alt
   train_track: g-track-1
   seed: 0
   dir: alt/g-track-1/seed0
+- variant: alt
+  train_track: e-track-2
+  seed: 1
+  dir: alt/e-track-2/seed1
+- variant: alt
+  train_track: e-track-3
+  seed: 1
+  dir: alt/e-track-3/seed1
+- variant: alt
+  train_track: e-track-4
+  seed: 1
+  dir: alt/e-track-4/seed1
+- variant: alt
+  train_track: g-track-1
+  seed: 1
+  dir: alt/g-track-1/seed1
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 0
+  dir: alt_noqfix/e-track-2/seed0
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 0
+  dir: alt_noqfix/e-track-3/seed0
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 0
+  dir: alt_noqfix/e-track-4/seed0
 - variant: alt_noqfix
   train_track: g-track-1
   seed: 0
   dir: alt_noqfix/g-track-1/seed0
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 1
+  dir: alt_noqfix/e-track-2/seed1
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 1
+  dir: alt_noqfix/e-track-3/seed1
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 1
+  dir: alt_noqfix/e-track-4/seed1
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 1
+  dir: alt_noqfix/g-track-1/seed1
