@@ -45,3 +45,24 @@ def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_r
     assert all(torch.equal(best["state"][k], v) for k, v in saved["state"].items())
     assert read_manifest(dest).runs == read_manifest(folder).runs
     assert export_folder(folder, dest) == ([], ["rl/track2/seed0"])  # nothing twice
+
+
+def test_export_does_not_list_runs_already_exported_as_not_complete(tmp_path):
+    # A campaign launched into scratch from a copy of the committed folder: the runs exported
+    # earlier have no model.pt there, yet they are done, not "not complete yet".
+    root, dest = tmp_path / "scratch", tmp_path / "git" / "fig3-smoke"
+    experiment = load_experiment(CONFIG_DIR, "fig3")
+    runs = expand_grid(
+        CONFIG_DIR, experiment, seeds=1, budget="smoke", results_root=root, variants=["rl"]
+    )
+    folder = root / "fig3-smoke"
+    write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    earlier = dest / "rl" / "track1" / "seed0"
+    earlier.mkdir(parents=True)
+    (earlier / BEST_PARAMETERS).write_bytes(b"exported before")
+    (root / runs[0].run_id).mkdir(parents=True)  # its scratch copy holds records only
+
+    exported, pending = export_folder(folder, dest)
+
+    assert exported == [] and pending == ["rl/track2/seed0", "rl/track3/seed0", "rl/track4/seed0"]
+    assert (earlier / BEST_PARAMETERS).read_bytes() == b"exported before"

@@ -2,7 +2,7 @@ import pytest
 
 from tests.experiments.conftest import CONFIG_DIR
 from torchrl_srl.experiments.grid import expand_grid, experiment_names, load_experiment
-from torchrl_srl.experiments.manifest import read_manifest, write_manifest
+from torchrl_srl.experiments.manifest import read_manifest, relaunch_command, write_manifest
 
 
 def _grid(name, tmp_path, **kwargs):
@@ -114,6 +114,39 @@ def test_modalities_reach_every_run_and_a_folder_keeps_the_sensors_it_was_launch
     # Relaunching with the camera would count the camera-less runs as complete: refused.
     with pytest.raises(ValueError, match=r"modalities=\['track', 'car'\], not None"):
         write_manifest(folder, tmp_path, experiment, runs, budget="short", seeds=2)
+
+
+def test_the_relaunch_command_names_the_track_set_and_sensors_the_folder_was_launched_with(
+    tmp_path,
+):
+    experiment = load_experiment(CONFIG_DIR, "fig3")
+    torcs = _grid("fig3", tmp_path, tracks="torcs", modalities=["track", "car"])
+    folder = tmp_path / "fig3-torcs-short"
+    write_manifest(
+        folder,
+        tmp_path,
+        experiment,
+        torcs,
+        budget="short",
+        seeds=2,
+        modalities=["track", "car"],
+        track_set="torcs",
+    )
+    assert relaunch_command(read_manifest(folder)) == (
+        "python recipes/reproduce.py experiment=fig3 budget=short seeds=2 track_set=torcs "
+        "'modalities=[track,car]'"
+    )
+    write_manifest(
+        tmp_path / "fig3-short",
+        tmp_path,
+        experiment,
+        _grid("fig3", tmp_path),
+        budget="short",
+        seeds=2,
+    )
+    assert relaunch_command(read_manifest(tmp_path / "fig3-short")) == (
+        "python recipes/reproduce.py experiment=fig3 budget=short seeds=2"
+    )
 
 
 def test_a_launch_of_some_variants_adds_to_the_folders_manifest_instead_of_replacing_it(tmp_path):

@@ -47,14 +47,14 @@ def export_folder(folder: Path, dest: Path) -> tuple[list[str], list[str]]:
     manifest = read_manifest(folder)
     exported, pending = [], []
     for run in manifest.runs:
-        source = (folder / run.dir).resolve()
+        source, target = (folder / run.dir).resolve(), dest / run.dir
+        if (target / BEST_PARAMETERS).exists():
+            continue  # exported before (its source may be gone, or an export itself)
         if not (source / "model.pt").exists():
             pending.append(run.dir)
             continue
-        target = dest / run.dir
-        if not (target / BEST_PARAMETERS).exists():
-            export_run(source, target)
-            exported.append(run.dir)
+        export_run(source, target)
+        exported.append(run.dir)
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(folder / MANIFEST, dest / MANIFEST)
     return exported, pending

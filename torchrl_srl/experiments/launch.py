@@ -73,6 +73,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         budget=budget,
         seeds=cfg.seeds,
         modalities=_modalities(cfg),
+        track_set=cfg.track_set,
     )
     pending = [run for run in runs if run_state(root, run) is not RunState.COMPLETE]
     log.info(

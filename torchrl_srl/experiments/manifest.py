@@ -27,6 +27,7 @@ def write_manifest(
     budget: str,
     seeds: int,
     modalities: list[str] | None = None,
+    track_set: str = "procedural",
 ) -> Path:
     """Write the folder's manifest: the runs of every launch into it so far, this one's added
     (a launch of some variants or tracks does not drop the others'). Refuses a folder whose runs
@@ -50,6 +51,7 @@ def write_manifest(
         "budget": budget,
         "seeds": seeds,
         "modalities": modalities,  # null: each recipe's own (all three sensors)
+        "track_set": track_set,
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
     }
     launched = [
@@ -72,6 +74,22 @@ def write_manifest(
     )
     OmegaConf.save(OmegaConf.create(manifest), path)
     return path
+
+
+def relaunch_command(manifest: DictConfig) -> str:
+    """The ``recipes/reproduce.py`` command line that launches the manifest's grid again."""
+    words = [
+        "python recipes/reproduce.py",
+        f"experiment={manifest.experiment}",
+        f"budget={manifest.budget}",
+        f"seeds={manifest.seeds}",
+    ]
+    track_set = manifest.get("track_set", "procedural")
+    if track_set != "procedural":
+        words.append(f"track_set={track_set}")
+    if manifest.get("modalities") is not None:
+        words.append(f"'modalities=[{','.join(manifest.modalities)}]'")
+    return " ".join(words)
 
 
 def read_manifest(folder: Path) -> DictConfig:

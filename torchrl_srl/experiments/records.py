@@ -15,7 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from torchrl_srl.experiments.manifest import read_manifest
+from torchrl_srl.experiments.manifest import read_manifest, relaunch_command
 
 
 @dataclass(frozen=True)
@@ -46,8 +46,7 @@ def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
         raise ValueError(
             f"{folder}: {len(missing)} of {len(manifest.runs)} runs are missing or unfinished "
             f"(no evaluation at their last step): {missing}; launch "
-            f"recipes/reproduce.py experiment={manifest.experiment} budget={manifest.budget} "
-            f"seeds={manifest.seeds} to finish them"
+            f"{relaunch_command(manifest)} to finish them"
         )
     budgets: dict[tuple[int, int], list[str]] = {}
     for run in runs:
