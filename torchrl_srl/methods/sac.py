@@ -16,28 +16,27 @@ with the representation, softly tracked through the target critics (Polyak avera
 
 from __future__ import annotations
 
-from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.objectives import SoftUpdate
 
-from torchrl_srl.methods.registry import METHODS
-from torchrl_srl.methods.updater import optimiser_step, sample_scaled
+from torchrl_srl.methods.base import BaseUpdater
 from torchrl_srl.modules.actor_critic import SACModel
 from torchrl_srl.objectives import SRLLoss, make_srl_terms, unique_parameters
 from torchrl_srl.objectives.sac import EmbeddingSACLoss
 
 
-class SACUpdater:
+class SACUpdater(BaseUpdater):
     """Owns the SAC loss with its target critics, the SRL terms and the one Adam optimiser.
 
     The interface of :class:`~torchrl_srl.methods.Updater` that the training loop uses
-    (``run``, ``sample``, ``sim_loss``, ``set_coefs``, ``num_updates``, ``state_dict``).
+    (``run``, ``sample``, ``sim_loss``, ``set_coefs``, ``num_updates``, ``state_dict``); its
+    updates go through the same :meth:`~torchrl_srl.methods.base.BaseUpdater.step`.
 
     Args:
         model: the agent's :class:`~torchrl_srl.modules.actor_critic.SACModel`.
+        method: a method registered for this class (``sac``).
         terms: SRL term names (``make_srl_terms``); ``probe``: those built probe-only.
         coefs: c_i per term; srl_coef: c_SRL.
         gamma: discount; tau: Polyak rate of the target critics; alpha_init: the initial
@@ -46,9 +45,12 @@ class SACUpdater:
         reward_scale: the losses see ``("next", "reward")`` times this.
     """
 
+    actions = "continuous"
+
     def __init__(
         self,
         model: SACModel,
+        method: str = "sac",
         *,
         terms: Sequence[str] = (),
         probe: Iterable[str] = (),
@@ -66,13 +68,16 @@ class SACUpdater:
             raise ValueError(f"tau must be in (0, 1], got {tau!r}")
         if not alpha_init > 0:
             raise ValueError(f"alpha_init must be > 0, got {alpha_init!r}")
-        if not reward_scale > 0:
-            raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
         if srl_coef < 0:
             raise ValueError(f"srl_coef must be >= 0, got {srl_coef!r}")
+        super().__init__(
+            method,
+            has_srl_terms=bool(terms),
+            reward_scale=reward_scale,
+            max_grad_norm=max_grad_norm,
+            compile=False,  # not tried on SACLoss
+        )
         self.model = model
-        self.reward_scale = float(reward_scale)
-        self.max_grad_norm = max_grad_norm
         self.sac = EmbeddingSACLoss(
             model.actor,
             model.qvalue,
@@ -93,7 +98,6 @@ class SACUpdater:
             rl_loss=self.sac,
         )
         self.optimizer = torch.optim.Adam(unique_parameters(self.sim_loss), lr=lr, betas=betas)
-        self.num_updates = 0
 
     # -- state ------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -117,20 +121,3 @@ class SACUpdater:
         """Set c_i (``qfix_coef``, which SAC has no use for, is accepted and ignored)."""
         if coefs:
             self.sim_loss.set_coefs(**coefs)
-
-    # -- updates ------------------------------------------------------------------------------
-    def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
-        return sample_scaled(replay_buffer, num_experiences, self.reward_scale)
-
-    def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
-        """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries."""
-        optimiser_step(self.optimizer, loss_module, batch, metrics, self.max_grad_norm)
-        self.num_updates += 1
-
-    def run(self, replay_buffer, num_updates: int, batch_size: int) -> dict[str, float]:
-        """``num_updates`` eq. (9) steps on batches of ``batch_size`` from replay, each followed
-        by a soft target update (method ``sac`` of the registry). Returns the mean of every
-        logged loss entry."""
-        metrics: dict[str, list] = defaultdict(list)
-        METHODS.get("sac").run(self, replay_buffer, num_updates, batch_size, metrics)
-        return {key: torch.stack(values).mean().item() for key, values in metrics.items()}

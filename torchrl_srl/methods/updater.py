@@ -24,8 +24,6 @@ kept in :attr:`Updater.compile_s`); bench/training_rate.py measures both.
 from __future__ import annotations
 
 import copy
-import logging
-import time
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -33,7 +31,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import HardUpdate
 
-from torchrl_srl.methods.registry import METHODS
+from torchrl_srl.methods.base import BaseUpdater
 from torchrl_srl.modules import SRLModel, reusing_embeddings
 from torchrl_srl.objectives import (
     QFixLoss,
@@ -45,15 +43,14 @@ from torchrl_srl.objectives import (
 )
 from torchrl_srl.objectives.calibration import embedding_gradient_norm
 
-log = logging.getLogger(__name__)
 
-
-class Updater:
+class Updater(BaseUpdater):
     """Owns the losses, the one Adam optimiser and the target updater of an agent.
 
     Args:
         model: the agent's :class:`~torchrl_srl.modules.SRLModel`.
-        method: a name registered in :data:`~torchrl_srl.methods.registry.METHODS`.
+        method: a name registered in :data:`~torchrl_srl.methods.registry.METHODS` for this
+            class (``sac`` is :class:`~torchrl_srl.methods.SACUpdater`'s).
         terms: SRL term names (``make_srl_terms``); ``probe``: those built probe-only.
         coefs: c_i per term; srl_coef: c_SRL; qfix_coef: c_Qfix (``alt`` only).
         gamma: discount; lr, betas: Adam; max_grad_norm: optional clipping.
@@ -97,8 +94,13 @@ class Updater:
         reward_scale: float = 1.0,
         compile: bool = False,
     ) -> None:
-        if METHODS.get(method).needs_srl_terms and not terms:
-            raise ValueError(f"method {method!r} needs at least one SRL term, got terms={terms!r}")
+        super().__init__(
+            method,
+            has_srl_terms=bool(terms),
+            reward_scale=reward_scale,
+            max_grad_norm=max_grad_norm,
+            compile=compile,
+        )
         if trainable not in ("all", "q_head"):
             raise ValueError(f"trainable must be 'all' or 'q_head', got {trainable!r}")
         for name, value, low in (
@@ -107,14 +109,9 @@ class Updater:
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
-        if not reward_scale > 0:
-            raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
-        if not isinstance(compile, bool):
-            raise ValueError(f"compile must be true or false, got {compile!r}")
         if qfix_coef < 0 or srl_coef < 0:
             raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
         self.model = model
-        self.method = method
         self._settings = dict(
             terms=tuple(terms),
             probe=tuple(probe),
@@ -131,9 +128,7 @@ class Updater:
             reward_scale=reward_scale,
             compile=compile,
         )
-        self.reward_scale = float(reward_scale)
         self.alt_phase_updates = alt_phase_updates
-        self.max_grad_norm = max_grad_norm
         self.dqn = make_dqn_loss(model, gamma=gamma)
         self.target_updater = HardUpdate(
             self.dqn, value_network_update_interval=target_update_interval
@@ -169,10 +164,6 @@ class Updater:
             if p.requires_grad
         ]
         self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas, foreach=True)
-        self.num_updates = 0  # gradient steps taken, all phases
-        self.compile = compile
-        self.compile_s = 0.0  # seconds spent compiling (first calls of the compiled losses)
-        self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
 
     # -- state ------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -211,45 +202,12 @@ class Updater:
         The copy shares nothing with this one, so probing it (calibration) leaves this agent
         untouched. Its optimiser state starts empty.
         """
-        clone = Updater(copy.deepcopy(self.model), self.method, **self._settings)
+        clone = type(self)(copy.deepcopy(self.model), self.method, **self._settings)
         clone.set_coefs(self.sim_loss.coefs(), qfix_coef=float(self.srl_phase_loss.qfix_coef))
         clone.dqn.load_state_dict(self.dqn.state_dict())
         return clone
 
     # -- updates ------------------------------------------------------------------------------
-    def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
-        """``num_experiences`` from replay, with the rewards the losses learn from."""
-        return sample_scaled(replay_buffer, num_experiences, self.reward_scale)
-
-    def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
-        if not self.compile:
-            return loss_module(batch)
-        compiled = self._compiled.get(id(loss_module))
-        if compiled is not None:
-            return compiled(batch)
-        compiled = self._compiled[id(loss_module)] = torch.compile(loss_module)
-        start = time.perf_counter()
-        losses = compiled(batch)
-        elapsed = time.perf_counter() - start
-        self.compile_s += elapsed
-        log.info("compiled %s in %.1f s", type(loss_module).__name__, elapsed)
-        return losses
-
-    def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
-        """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries."""
-        losses = self._losses(loss_module, batch)
-        total = sum_losses(losses)
-        self.optimizer.zero_grad(set_to_none=True)
-        total.backward()
-        if self.max_grad_norm is not None:
-            torch.nn.utils.clip_grad_norm_(
-                self.optimizer.param_groups[0]["params"], self.max_grad_norm
-            )
-        self.optimizer.step()
-        self.num_updates += 1
-        for key, value in losses.items():
-            metrics[key].append(value.detach())
-
     def rl_phase(self, batches: Sequence[TensorDictBase], metrics: dict) -> None:
         for batch in batches:
             self.step(self.rl_loss, batch, metrics)
@@ -265,45 +223,6 @@ class Updater:
         for batch in batches:
             self.step(self.srl_phase_loss, batch, metrics)
         return batches
-
-    def run(self, replay_buffer, num_updates: int, batch_size: int) -> dict[str, float]:
-        """``num_updates`` updates of this method on batches of ``batch_size`` from replay.
-
-        Returns the mean of every logged loss entry over the updates.
-        """
-        metrics: dict[str, list] = defaultdict(list)
-        if num_updates <= 0:
-            return {}
-        METHODS.get(self.method).run(self, replay_buffer, num_updates, batch_size, metrics)
-        return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
-
-
-def sample_scaled(replay_buffer, num_experiences: int, reward_scale: float) -> TensorDictBase:
-    """``num_experiences`` from replay with ``("next", "reward")`` times ``reward_scale``."""
-    batch = replay_buffer.sample(num_experiences)
-    if reward_scale != 1.0:
-        batch.set(("next", "reward"), batch.get(("next", "reward")) * reward_scale)
-    return batch
-
-
-def optimiser_step(
-    optimizer: torch.optim.Optimizer,
-    loss_module: SRLLoss,
-    batch: TensorDictBase,
-    metrics: dict,
-    max_grad_norm: float | None,
-) -> None:
-    """One step of ``optimizer`` on the sum of ``loss_module``'s ``loss*`` entries; every entry
-    is appended to ``metrics[key]``."""
-    losses = loss_module(batch)
-    total = sum_losses(losses)
-    optimizer.zero_grad(set_to_none=True)
-    total.backward()
-    if max_grad_norm is not None:
-        torch.nn.utils.clip_grad_norm_(optimizer.param_groups[0]["params"], max_grad_norm)
-    optimizer.step()
-    for key, value in losses.items():
-        metrics[key].append(value.detach())
 
 
 def calibrate_qfix_coef(

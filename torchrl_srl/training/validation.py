@@ -14,7 +14,7 @@ from torchrl_srl.methods.registry import METHODS
 
 def validate_config(cfg: DictConfig) -> None:
     """Raise ``ValueError`` for the first bad value of ``cfg``."""
-    METHODS.get(cfg.method, online=True)
+    method = METHODS.get(cfg.method, online=True)
     for key in (
         "total_steps",
         "threads",
@@ -97,7 +97,7 @@ def validate_config(cfg: DictConfig) -> None:
             f"init.fixed_representation=true trains only the Q head, which is method 'rl', "
             f"got method {cfg.method!r}"
         )
-    wanted = "continuous" if cfg.method == "sac" else "discrete"
+    wanted = method.updater.actions
     # Run directories saved before env.actions existed hold discrete-action runs.
     actions = cfg.env.get("actions", "discrete")
     if actions != wanted:

@@ -1,0 +1,139 @@
+"""What every updater shares: a method is a :class:`Method` in :data:`METHODS`, run by the
+updater class it names; :class:`BaseUpdater` holds the one optimiser step they all take.
+
+The registrations themselves are in :mod:`torchrl_srl.methods.registry`, which imports the
+updater classes; this module comes before them, so that they can look methods up.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+
+from torchrl_srl.objectives import SRLLoss, sum_losses
+from torchrl_srl.registry import Registry
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Method:
+    """``run(updater, replay_buffer, num_updates, batch_size, metrics)`` takes the updates and
+    appends each logged loss entry to ``metrics[key]``; ``updater``: the updater class whose
+    losses ``run`` steps on (the train loop and pre-training build that class; any other one
+    refuses the method); ``needs_srl_terms``: the updater refuses the method without SRL
+    terms."""
+
+    run: Callable[..., None]
+    updater: type[BaseUpdater]
+    needs_srl_terms: bool
+    online: bool = False
+    pretraining: bool = False
+    after_pretraining: bool = False
+
+
+METHODS: Registry[Method] = Registry("method")
+
+
+class BaseUpdater:
+    """The method, replay sampling and the optimiser step of an updater.
+
+    A subclass builds its losses and then ``self.optimizer`` over their parameters.
+
+    Args:
+        method: a name in :data:`METHODS` whose ``updater`` this class is (or a base of it).
+        has_srl_terms: whether the updater was given SRL terms (``needs_srl_terms``).
+        reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample`).
+        max_grad_norm: optional clipping of the gradient's 2-norm before each step.
+        compile: ``torch.compile`` each loss on its first use (same maths).
+    """
+
+    #: the actions its agent takes: the env's ``actions`` (``discrete`` or ``continuous``)
+    actions = "discrete"
+
+    def __init__(
+        self,
+        method: str,
+        *,
+        has_srl_terms: bool,
+        reward_scale: float,
+        max_grad_norm: float | None,
+        compile: bool,
+    ) -> None:
+        runs = METHODS.get(method).updater
+        if not isinstance(self, runs):
+            accepted = tuple(
+                name for name in METHODS if isinstance(self, METHODS.get(name).updater)
+            )
+            raise ValueError(
+                f"{type(self).__name__} does not run method {method!r} ({runs.__name__} does): "
+                f"expected one of {accepted}"
+            )
+        if METHODS.get(method).needs_srl_terms and not has_srl_terms:
+            raise ValueError(f"method {method!r} needs at least one SRL term, got none")
+        if not reward_scale > 0:
+            raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
+        if not isinstance(compile, bool):
+            raise ValueError(f"compile must be true or false, got {compile!r}")
+        self.method = method
+        self.reward_scale = float(reward_scale)
+        self.max_grad_norm = max_grad_norm
+        self.optimizer: torch.optim.Optimizer  # the subclass's, over its losses' parameters
+        self.num_updates = 0  # gradient steps taken, all phases
+        self.compile = compile
+        self.compile_s = 0.0  # seconds spent compiling (first calls of the compiled losses)
+        self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
+
+    def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
+        """``num_experiences`` from replay, with the rewards the losses learn from."""
+        batch = replay_buffer.sample(num_experiences)
+        if self.reward_scale != 1.0:
+            batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
+        return batch
+
+    def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
+        if not self.compile:
+            return loss_module(batch)
+        compiled = self._compiled.get(id(loss_module))
+        if compiled is not None:
+            return compiled(batch)
+        compiled = self._compiled[id(loss_module)] = torch.compile(loss_module)
+        start = time.perf_counter()
+        losses = compiled(batch)
+        elapsed = time.perf_counter() - start
+        self.compile_s += elapsed
+        log.info("compiled %s in %.1f s", type(loss_module).__name__, elapsed)
+        return losses
+
+    def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
+        """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries; every entry is
+        appended to ``metrics[key]``."""
+        losses = self._losses(loss_module, batch)
+        total = sum_losses(losses)
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        if self.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(
+                self.optimizer.param_groups[0]["params"], self.max_grad_norm
+            )
+        self.optimizer.step()
+        self.num_updates += 1
+        for key, value in losses.items():
+            metrics[key].append(value.detach())
+
+    def run(self, replay_buffer, num_updates: int, batch_size: int) -> dict[str, float]:
+        """``num_updates`` updates of this method on batches of ``batch_size`` from replay.
+
+        Returns the mean of every logged loss entry over the updates.
+        """
+        metrics: dict[str, list] = defaultdict(list)
+        if num_updates <= 0:
+            return {}
+        METHODS.get(self.method).run(self, replay_buffer, num_updates, batch_size, metrics)
+        return {key: torch.stack(values).mean().item() for key, values in metrics.items()}
