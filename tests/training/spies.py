@@ -1,29 +1,42 @@
 """Records of what a train() run did inside, for tests that check state rather than files."""
 
 import copy
+import dataclasses
 
 from torchrl_srl.envs.procedural.camera import Camera
+from torchrl_srl.methods import METHODS, Updater
 from torchrl_srl.training import loop
 
 
 def record_updaters(monkeypatch) -> list:
-    """The Updaters train() builds, in order, each with ``initial_state`` (its model's state when
-    built, after any ``init.model``) and ``loss_names`` (every entry its updates logged)."""
+    """The Updaters train() and pre-training build, in order, each with ``initial_state`` (its
+    model's state when built, after any ``init.model``) and ``loss_names`` (every entry its
+    updates logged). Calibration's probe copies (``replica``) are not among them."""
     built = []
 
-    class Recorded(loop.Updater):
+    class Recorded(Updater):
         def __init__(self, model, method, **settings):
             super().__init__(model, method, **settings)
             self.initial_state = copy.deepcopy(model.state_dict())
             self.loss_names = set()
             built.append(self)
 
+        def replica(self):
+            clone = super().replica()
+            built.remove(clone)
+            return clone
+
         def run(self, *args, **kwargs):
             metrics = super().run(*args, **kwargs)
             self.loss_names.update(metrics)
             return metrics
 
-    monkeypatch.setattr(loop, "Updater", Recorded)
+    # Updaters are built as their method's registry entry names them.
+    entries = {
+        name: dataclasses.replace(entry, updater=Recorded) if entry.updater is Updater else entry
+        for name, entry in METHODS._entries.items()
+    }
+    monkeypatch.setattr(METHODS, "_entries", entries)
     return built
 
 

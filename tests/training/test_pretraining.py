@@ -49,7 +49,7 @@ def test_fixed_representation_after_pretraining_trains_only_the_q_head(smoke_con
 def test_pretraining_with_rl_loss_then_alt_starts_from_the_pretrained_model(
     smoke_config, tmp_path, monkeypatch
 ):
-    updaters = record_updaters(monkeypatch)  # the runs train() builds: collect, then on-line
+    updaters = record_updaters(monkeypatch)  # collection, pre-training, on-line
     cfg = smoke_config("pretrain_torcs", VECTOR_ONLY, "method=alt", "pretrain.objective=srl_rl")
     result = pretrain_and_train(cfg, run_dir=tmp_path)
     assert result["env_steps"] == cfg.total_steps
@@ -57,8 +57,8 @@ def test_pretraining_with_rl_loss_then_alt_starts_from_the_pretrained_model(
     assert (tmp_path / "train" / "eval.jsonl").exists()
     # srl_rl trains the Q head and the SRL heads during pre-training (eq. 9 on the dataset).
     assert_learned(pretrained, _initial_model(cfg), ("encoder.", "q_head.", *SRL_HEADS))
-    collect, online = updaters
-    assert (collect.method, online.method) == ("rl", "alt")
+    collect, pretrain, online = updaters
+    assert (collect.method, pretrain.method, online.method) == ("rl", "srl_rl", "alt")
     assert online.initial_state.keys() == pretrained.keys()
     for name, value in pretrained.items():
         assert torch.equal(online.initial_state[name], value), name

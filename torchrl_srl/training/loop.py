@@ -33,9 +33,11 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.methods.base import BaseUpdater
+from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.sac import SACUpdater
 from torchrl_srl.methods.schedule import UpdateSchedule
-from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
+from torchrl_srl.methods.updater import calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
 from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
@@ -233,7 +235,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
             update_s = time.perf_counter() - update_start
             for key, value in metrics.items():
                 logger.log_scalar(f"train/{key}", value, step=step)
-            if cfg.method != "sac":  # SAC explores by its policy's entropy, not epsilon
+            if not isinstance(updater, SACUpdater):  # SAC explores by its policy's entropy
                 logger.log_scalar("train/epsilon", cfg.rl.epsilon, step=step)
             logger.log_scalar("time/env_steps_per_s", batch.numel() / max(collect_s, 1e-9), step)
             if owed and update_s > 0:
@@ -298,10 +300,46 @@ def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict
     return counters
 
 
+def make_updater(
+    cfg: DictConfig, model, method: str, coefs: dict | None, **overrides: Any
+) -> BaseUpdater:
+    """``method``'s updater on ``model`` (the class its registry entry names), with the settings
+    ``cfg`` gives: the one place on-line training and pre-training build theirs.
+
+    ``coefs``: the c_i (None: calibrated later); ``overrides``: settings in place of ``cfg``'s.
+    """
+    updater_class = METHODS.get(method).updater
+    terms = [] if method == "rl" else supported_terms(cfg.srl.terms, model)
+    settings = dict(
+        terms=terms,
+        probe=[t for t in cfg.srl.probe if t in terms],
+        coefs=coefs,
+        srl_coef=cfg.srl.srl_coef,
+        gamma=cfg.rl.gamma,
+        lr=cfg.optim.lr,
+        betas=tuple(cfg.optim.betas),
+        max_grad_norm=cfg.optim.max_grad_norm,
+        # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
+        reward_scale=cfg.rl.reward_scale,
+    )
+    if issubclass(updater_class, SACUpdater):
+        settings |= dict(tau=cfg.sac.tau, alpha_init=cfg.sac.alpha_init)
+    else:
+        settings |= dict(
+            qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
+            target_update_interval=cfg.rl.target_update_interval,
+            alt_phase_updates=cfg.srl.alt_phase_updates,
+            trainable="q_head" if cfg.init.fixed_representation else "all",
+            compile=cfg.compile,
+        )
+    return updater_class(model, method, **(settings | overrides))
+
+
 def _make_agent(cfg: DictConfig, env, modalities, coefs):
     """``cfg.method``'s model, updater and exploration policy, and the model -> evaluation
     policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
-    if cfg.method == "sac":
+    actor_critic = issubclass(METHODS.get(cfg.method).updater, SACUpdater)
+    if actor_critic:
         model = make_sac_model(
             modalities,
             env.action_spec,
@@ -314,44 +352,10 @@ def _make_agent(cfg: DictConfig, env, modalities, coefs):
     if cfg.init.model:
         model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
         log.info("initialised the model from %s", cfg.init.model)
-    terms = [] if cfg.method == "rl" else supported_terms(cfg.srl.terms, model)
-    probe = [t for t in cfg.srl.probe if t in terms]
-    if cfg.method == "sac":
-        updater = SACUpdater(
-            model,
-            terms=terms,
-            probe=probe,
-            coefs=coefs,
-            srl_coef=cfg.srl.srl_coef,
-            gamma=cfg.rl.gamma,
-            tau=cfg.sac.tau,
-            alpha_init=cfg.sac.alpha_init,
-            lr=cfg.optim.lr,
-            betas=tuple(cfg.optim.betas),
-            max_grad_norm=cfg.optim.max_grad_norm,
-            reward_scale=cfg.rl.reward_scale,
-        )
+    updater = make_updater(cfg, model, cfg.method, coefs)
+    if actor_critic:
         # Collection samples the actor's TanhNormal; evaluation takes its mean action.
         return model, updater, model.policy, operator.attrgetter("greedy_policy")
-    updater = Updater(
-        model,
-        cfg.method,
-        terms=terms,
-        probe=probe,
-        coefs=coefs,
-        srl_coef=cfg.srl.srl_coef,
-        qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
-        gamma=cfg.rl.gamma,
-        lr=cfg.optim.lr,
-        betas=tuple(cfg.optim.betas),
-        max_grad_norm=cfg.optim.max_grad_norm,
-        target_update_interval=cfg.rl.target_update_interval,
-        alt_phase_updates=cfg.srl.alt_phase_updates,
-        trainable="q_head" if cfg.init.fixed_representation else "all",
-        # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
-        reward_scale=cfg.rl.reward_scale,
-        compile=cfg.compile,
-    )
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     return model, updater, explore, None
 

@@ -29,10 +29,9 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
-from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import calibrate_coefficients, supported_terms
-from torchrl_srl.training.loop import train
+from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.training.loop import make_updater, train
 from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
 from torchrl_srl.training.validation import validate_config
 
@@ -116,19 +115,9 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
     modalities = tuple(m for m in cfg.env.modalities if m in stored)
     torch.manual_seed(cfg.seed)  # the same initial model as a run without pre-training
     model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim)
-    updater = Updater(
-        model,
-        cfg.pretrain.objective,
-        terms=supported_terms(cfg.srl.terms, model),
-        coefs=None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs),
-        srl_coef=cfg.srl.srl_coef,
-        gamma=cfg.rl.gamma,
-        lr=cfg.optim.lr,
-        betas=tuple(cfg.optim.betas),
-        target_update_interval=cfg.rl.target_update_interval,
-        reward_scale=cfg.rl.reward_scale,
-        compile=cfg.compile,
-    )
+    coefs = None if isinstance(cfg.srl.coefs, str) else dict(cfg.srl.coefs)
+    # The dataset trains the whole model, whatever the on-line stage then leaves fixed.
+    updater = make_updater(cfg, model, cfg.pretrain.objective, coefs, trainable="all")
     num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
         len(dataset)
     )

@@ -1,0 +1,56 @@
+"""The updater a config builds: the class its method's registry entry names, with the settings
+the config gives, for on-line training and pre-training alike."""
+
+import dataclasses
+
+import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+from tests.training.spies import record_updaters
+from torchrl_srl.envs.specs import random_transitions
+from torchrl_srl.methods import METHODS, Updater
+from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.loop import make_updater
+from torchrl_srl.training.pretraining import _pretrain
+
+VECTOR_ONLY = "env.modalities=[track,car]"
+
+
+def test_the_updater_is_the_class_the_method_registry_names(smoke_config, monkeypatch):
+    class Custom(Updater):
+        pass
+
+    entries = dict(METHODS._entries)
+    entries["sim_custom"] = dataclasses.replace(entries["sim"], updater=Custom)
+    monkeypatch.setattr(METHODS, "_entries", entries)
+    cfg = smoke_config("sim_torcs", VECTOR_ONLY, "optim.max_grad_norm=2.0")
+    updater = make_updater(cfg, make_srl_model(("track", "car")), "sim_custom", None)
+    assert type(updater) is Custom and updater.method == "sim_custom"
+    assert updater.max_grad_norm == 2.0
+
+
+def test_pretraining_takes_the_runs_clipping_and_probe_only_terms(
+    smoke_config, tmp_path, monkeypatch
+):
+    updaters = record_updaters(monkeypatch)
+    cfg = smoke_config(
+        "pretrain_torcs",
+        VECTOR_ONLY,
+        "pretrain.objective=srl",
+        "srl.terms=[slowness,reward_prediction]",
+        "srl.probe=[reward_prediction]",
+        "+srl.coefs={slowness:0.0,reward_prediction:1.0}",
+        "optim.max_grad_norm=2.0",
+    )
+    dataset = TensorDictReplayBuffer(storage=LazyTensorStorage(64))
+    dataset.extend(random_transitions(64, ("track", "car")).exclude("index"))
+    torch.manual_seed(cfg.seed)
+    initial = make_srl_model(("track", "car")).state_dict()
+    _pretrain(cfg, dataset, tmp_path)
+    (pretrain,) = updaters
+    assert pretrain.max_grad_norm == 2.0
+    # c_slowness = 0 and reward prediction probe-only: its head learns, the encoder does not.
+    pretrained = torch.load(tmp_path / "model.pt", weights_only=True)
+    for name, value in initial.items():
+        if name.startswith(("encoder.", "reward_head.")):
+            assert torch.equal(pretrained[name], value) == name.startswith("encoder."), name
