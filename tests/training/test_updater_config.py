@@ -1,8 +1,9 @@
 """The updater a config builds: the class its method's registry entry names, with the settings
-the config gives, for on-line training and pre-training alike."""
+the config gives, for on-line training and pre-training alike; and what init.model must fit."""
 
 import dataclasses
 
+import pytest
 import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
@@ -10,7 +11,7 @@ from tests.training.spies import record_updaters
 from torchrl_srl.envs.specs import random_transitions
 from torchrl_srl.methods import METHODS, Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.training.loop import make_updater
+from torchrl_srl.training.loop import make_updater, train
 from torchrl_srl.training.pretraining import _pretrain
 
 VECTOR_ONLY = "env.modalities=[track,car]"
@@ -54,3 +55,30 @@ def test_pretraining_takes_the_runs_clipping_and_probe_only_terms(
     for name, value in initial.items():
         if name.startswith(("encoder.", "reward_head.")):
             assert torch.equal(pretrained[name], value) == name.startswith("encoder."), name
+
+
+@pytest.mark.parametrize(
+    ("recipe", "override", "named"),
+    [
+        # pre-training's Q-network model (the same encoder) into SAC's actor-critic model
+        (
+            "sac_torcs",
+            "model.embedding_dim=30",
+            r"expected a state_dict of the SACModel of method 'sac', got one that lacks entries "
+            r"under actor, .*qvalue and has entries under q_head, q_network the model has not",
+        ),
+        (
+            "rl_torcs",
+            "model.embedding_dim=20",
+            r"expected a state_dict of the SRLModel of method 'rl', got one whose entries under "
+            r"decoders, encoder, .* have other shapes "
+            r"\(encoder.track.4.weight: \(30, 25\), the model's \(20, 25\)\)",
+        ),
+    ],
+)
+def test_an_init_model_that_does_not_fit_is_named(recipe, override, named, smoke_config, tmp_path):
+    path = tmp_path / "model.pt"
+    torch.save(make_srl_model(("track", "car"), embedding_dim=30).state_dict(), path)
+    cfg = smoke_config(recipe, VECTOR_ONLY, f"init.model={path}", override)
+    with pytest.raises(ValueError, match=rf"init.model='{path}': {named}"):
+        train(cfg, run_dir=tmp_path / "run")

@@ -22,6 +22,7 @@ import logging
 import math
 import operator
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -350,7 +351,7 @@ def _make_agent(cfg: DictConfig, env, modalities, coefs):
     else:
         model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
     if cfg.init.model:
-        model.load_state_dict(torch.load(cfg.init.model, map_location=cfg.device))
+        _load_initial_model(cfg, model)
         log.info("initialised the model from %s", cfg.init.model)
     updater = make_updater(cfg, model, cfg.method, coefs)
     if actor_critic:
@@ -358,6 +359,41 @@ def _make_agent(cfg: DictConfig, env, modalities, coefs):
         return model, updater, model.policy, operator.attrgetter("greedy_policy")
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     return model, updater, explore, None
+
+
+def _load_initial_model(cfg: DictConfig, model: torch.nn.Module) -> None:
+    """``init.model`` into ``model``; a file saved from another model (e.g. pre-training's
+    Q-network model for ``sac``) fails naming the file, the model expected and how they differ."""
+    path = cfg.init.model
+    state = torch.load(path, map_location=cfg.device)
+    expected = f"a state_dict of the {type(model).__name__} of method {cfg.method!r}"
+    if not isinstance(state, Mapping):
+        raise ValueError(f"init.model={path!r}: expected {expected}, got a {type(state).__name__}")
+    wanted = model.state_dict()
+
+    def modules(keys) -> str:
+        return ", ".join(sorted({key.split(".")[0] for key in keys})) or "none"
+
+    lacking, extra = wanted.keys() - state.keys(), state.keys() - wanted.keys()
+    if lacking or extra:
+        raise ValueError(
+            f"init.model={path!r}: expected {expected}, got one that lacks entries under "
+            f"{modules(lacking)} and has entries under {modules(extra)} the model has not"
+        )
+
+    def shapes(entries) -> dict[str, tuple]:
+        return {key: tuple(getattr(value, "shape", ())) for key, value in entries.items()}
+
+    given, own = shapes(state), shapes(wanted)
+    reshaped = [key for key in given if given[key] != own[key]]
+    if reshaped:  # e.g. another model.embedding_dim
+        first = reshaped[0]
+        raise ValueError(
+            f"init.model={path!r}: expected {expected}, got one whose entries under "
+            f"{modules(reshaped)} have other shapes ({first}: {given[first]}, the model's "
+            f"{own[first]})"
+        )
+    model.load_state_dict(state)
 
 
 def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> None:
