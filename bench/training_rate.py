@@ -139,9 +139,18 @@ class Pacer:
             raise RuntimeError("a training run failed") from self.error
 
 
-def paced(collector: type, updater: type, pacer: Pacer) -> dict[str, type]:
-    """Subclasses of a loop's Collector (pauses at block boundaries) and Updater (times
-    ``run``), to be set as the loop module's attributes for one run."""
+def updater_class(loop, method: str) -> type:
+    """The class whose ``run`` the loop's ``train()`` calls for ``method``: the one its method
+    registry names, or (loops before that) the loop module's ``Updater``."""
+    methods = getattr(loop, "METHODS", None)
+    if methods is not None and hasattr(methods.get(method), "updater"):
+        return methods.get(method).updater
+    return loop.Updater
+
+
+def paced(collector: type, run, pacer: Pacer) -> tuple[type, object]:
+    """A subclass of a loop's Collector (pauses at block boundaries) and an updater's ``run``
+    that times itself, to be set on the loop module and on the updater class for one run."""
 
     class PacedCollector(collector):
         def __iter__(self):
@@ -150,15 +159,14 @@ def paced(collector: type, updater: type, pacer: Pacer) -> dict[str, type]:
                 if not pacer.chunk_done(batch.numel()):
                     return
 
-    class TimedUpdater(updater):
-        def run(self, *args, **kwargs):
-            start = time.process_time()
-            try:
-                return super().run(*args, **kwargs)
-            finally:
-                pacer.update_s += time.process_time() - start
+    def timed_run(self, *args, **kwargs):
+        start = time.process_time()
+        try:
+            return run(self, *args, **kwargs)
+        finally:
+            pacer.update_s += time.process_time() - start
 
-    return {"Collector": PacedCollector, "Updater": TimedUpdater}
+    return PacedCollector, timed_run
 
 
 class Side:
@@ -182,10 +190,14 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         cfg = run_config(side.root, method, args, extra)
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
-        saved[side.label] = {name: getattr(side.loop, name) for name in ("Collector", "Updater")}
-        # train() looks both names up as it builds the run, in the run's first turn.
-        for name, wrapper in paced(*saved[side.label].values(), pacer).items():
-            setattr(side.loop, name, wrapper)
+        updater = updater_class(side.loop, method)
+        # (object, attribute, its own value or None where it inherits one), to put back after.
+        saved[side.label] = [
+            (side.loop, "Collector", side.loop.Collector),
+            (updater, "run", vars(updater).get("run")),
+        ]
+        # train() looks the Collector up as it builds the run, in the run's first turn.
+        side.loop.Collector, updater.run = paced(side.loop.Collector, updater.run, pacer)
         run_dir = str(folder / f"{method}-{side.label}")
         threads[side.label] = threading.Thread(
             target=pacer.run, args=(side.loop.train, cfg, run_dir), daemon=True
@@ -202,8 +214,11 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
                 generators[side.label] = torch.get_rng_state()
     finally:
         for side in sides:
-            for name, value in saved[side.label].items():
-                setattr(side.loop, name, value)
+            for owner, name, value in saved[side.label]:
+                if value is None:
+                    delattr(owner, name)
+                else:
+                    setattr(owner, name, value)
     return pacers
 
 
