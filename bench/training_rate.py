@@ -139,18 +139,19 @@ class Pacer:
             raise RuntimeError("a training run failed") from self.error
 
 
-def paced(collector: type, updater: type, pacer: Pacer) -> dict[str, type]:
-    """Subclasses of a loop's Collector (pauses at block boundaries) and Updater (times
-    ``run``), to be set as the loop module's attributes for one run."""
+def paced(originals: dict, pacer: Pacer) -> dict:
+    """Replacements for a loop module's collector (pauses at block boundaries) and ``Updater``
+    (times ``run``), to be set as the module's attributes for one run. ``originals`` holds the
+    module's ``Updater`` and either ``make_collector`` (the current loop) or ``Collector``
+    (TorchRL's, as loops before ``make_collector`` used it)."""
 
-    class PacedCollector(collector):
-        def __iter__(self):
-            for batch in super().__iter__():
-                yield batch
-                if not pacer.chunk_done(batch.numel()):
-                    return
+    def pause_after_chunks(chunks):
+        for batch in chunks:
+            yield batch
+            if not pacer.chunk_done(batch.numel()):
+                return
 
-    class TimedUpdater(updater):
+    class TimedUpdater(originals["Updater"]):
         def run(self, *args, **kwargs):
             start = time.process_time()
             try:
@@ -158,7 +159,31 @@ def paced(collector: type, updater: type, pacer: Pacer) -> dict[str, type]:
             finally:
                 pacer.update_s += time.process_time() - start
 
-    return {"Collector": PacedCollector, "Updater": TimedUpdater}
+    replaced = {"Updater": TimedUpdater}
+    if "make_collector" in originals:
+
+        class PacedChunks:
+            def __init__(self, collector) -> None:
+                self.collector = collector
+
+            def __iter__(self):
+                return pause_after_chunks(iter(self.collector))
+
+            def shutdown(self) -> None:
+                self.collector.shutdown()
+
+        def make_collector(*args, **kwargs):
+            return PacedChunks(originals["make_collector"](*args, **kwargs))
+
+        replaced["make_collector"] = make_collector
+    else:
+
+        class PacedCollector(originals["Collector"]):
+            def __iter__(self):
+                return pause_after_chunks(super().__iter__())
+
+        replaced["Collector"] = PacedCollector
+    return replaced
 
 
 class Side:
@@ -182,9 +207,10 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         cfg = run_config(side.root, method, args, extra)
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
-        saved[side.label] = {name: getattr(side.loop, name) for name in ("Collector", "Updater")}
+        collector = "make_collector" if hasattr(side.loop, "make_collector") else "Collector"
+        saved[side.label] = {name: getattr(side.loop, name) for name in (collector, "Updater")}
         # train() looks both names up as it builds the run, in the run's first turn.
-        for name, wrapper in paced(*saved[side.label].values(), pacer).items():
+        for name, wrapper in paced(saved[side.label], pacer).items():
             setattr(side.loop, name, wrapper)
         run_dir = str(folder / f"{method}-{side.label}")
         threads[side.label] = threading.Thread(

@@ -27,7 +27,6 @@ from typing import Any
 
 import torch
 from omegaconf import DictConfig
-from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm.contrib.logging import logging_redirect_tqdm
 
@@ -41,6 +40,7 @@ from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
 from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
 from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
+from torchrl_srl.training.collection import make_collector
 from torchrl_srl.training.env_rng import EnvGenerators
 from torchrl_srl.training.evaluation import BestParameters, Evaluator
 from torchrl_srl.training.factory import (
@@ -173,20 +173,14 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     # The collector's set-up draws from the global RNG (it probes the policy); an uninterrupted
     # run made those draws at its start, so a resumed one goes on from the checkpoint's state.
     rng_before_collector = rng_state()
-    collector = Collector(
+    # Chunks of whole episodes (the paper's "after each episode" for one car). Uniform random
+    # actions first (counted from the run's start, so not again on resume): an untrained greedy
+    # policy whose argmax happens to be "brake" never moves the car, and standing still earns
+    # exactly 0, so Q-learning would get no signal to drive at all.
+    collector = make_collector(
         env,
         explore,
-        frames_per_batch=cfg.env.num_envs,  # polling granularity; chunks are whole episodes
-        total_frames=-1,
-        trajs_per_batch=cfg.env.num_envs,
-        traj_format="cat",
-        # Uniform random actions first (counted from the run's start, so not again on resume):
-        # an untrained greedy policy whose argmax happens to be "brake" never moves the car, and
-        # standing still earns exactly 0, so Q-learning would get no signal to drive at all.
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
-        auto_register_policy_transforms=False,
-        # Env, policy and chunks on the run's device: the collector then acts with the model
-        # itself rather than a copy of it cast to another device, which the updates would miss.
         device=cfg.device,
     )
     if cfg.resume:
