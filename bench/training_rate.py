@@ -3,7 +3,7 @@ revision's loop in the same process.
 
 Each run is the library's own ``train()`` (the recipes' config: pixels+track+car on the stand-in,
 one car, 1 thread) with evaluation and checkpoints pushed past the end of the run. Its collector
-is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
+(``make_collector``'s, or TorchRL's ``Collector`` in loops before it) is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
 at a block boundary: after ``--warmup`` random steps, the replay warm-up (``buffer.min_size``),
 the coefficient calibration and one more untimed block, each run times ``--rounds`` blocks of at
 least ``--block`` env steps (chunks are whole episodes). With ``--base REV`` the same loop of
