@@ -9,6 +9,10 @@ threads: 1
 # torch.compile each loss of the update (same maths; the compile time is logged). Off: on the
 # 2-core CPU VM it made an rl update ~1.5x slower (bench/update_cost.py --compile both).
 compile: false
+# fp32 | bf16: bf16 runs the pixel encoder's convolutions in the updates in bfloat16 (other maths;
+# no learning check supports it yet, so off; acting, evaluation, parameters and Adam stay fp32).
+# Its speed: docs/benchmarks.md (bench/training_rate.py --set precision=bf16).
+precision: fp32
 run_dir: null            # null: Hydra's output directory (runs/<recipe>/<date>/<time>)
 resume: null             # a run directory: continue that run from its latest checkpoint
 

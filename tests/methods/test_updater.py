@@ -2,10 +2,14 @@ from collections import defaultdict
 
 import pytest
 import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from tests.methods.agents import MODALITIES, TERMS
+from torchrl_srl.envs.specs import random_transitions
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.modules.encoders import bf16_convolutions
+from torchrl_srl.objectives import PAPER_TERMS
 
 
 def _updater(qfix_coef, seed=0):
@@ -61,6 +65,10 @@ def test_unknown_method_and_bad_settings_are_named():
         Updater(model, "sim")
     with pytest.raises(ValueError, match="compile must be true or false, got 'yes'"):
         Updater(model, "rl", compile="yes")
+    with pytest.raises(
+        ValueError, match=r"precision must be one of \('fp32', 'bf16'\), got 'fp16'"
+    ):
+        Updater(model, "rl", precision="fp16")
 
 
 @pytest.mark.parametrize("scale", [0.05, 2.0])
@@ -88,6 +96,34 @@ def test_compiled_updates_compute_what_eager_ones_do(replay):
     assert updater.compile_s > 0
     for name, value in params[False].items():
         torch.testing.assert_close(params[True][name], value, rtol=1e-4, atol=1e-5, msg=name)
+
+
+@pytest.mark.parametrize("method", ["rl", "alt"])
+def test_bf16_convolutions_stay_near_fp32_updates_and_leave_acting_in_fp32(method):
+    replay = TensorDictReplayBuffer(storage=LazyTensorStorage(64))
+    replay.extend(random_transitions(64).exclude("index"))  # pixels, track, car
+    moves, losses = {}, {}
+    for precision in ("fp32", "bf16"):
+        torch.manual_seed(0)
+        model = make_srl_model()
+        start = [p.detach().clone() for p in model.parameters()]
+        updater = Updater(model, method, terms=PAPER_TERMS, precision=precision)
+        torch.manual_seed(1)  # the same replay draws
+        losses[precision] = updater.run(replay, 3, 16)
+        assert all(p.dtype == torch.float32 for p in model.parameters())
+        moves[precision] = torch.cat(
+            [(p.detach() - p0).flatten() for p, p0 in zip(model.parameters(), start, strict=True)]
+        )
+    assert losses["bf16"].keys() == losses["fp32"].keys()
+    # Adam's steps are sign-like where gradients are tiny, so compare the whole move's direction.
+    assert torch.nn.functional.cosine_similarity(moves["bf16"], moves["fp32"], dim=0) > 0.9
+    assert losses["bf16"]["loss_rl"] == pytest.approx(losses["fp32"]["loss_rl"], rel=0.05)
+    batch = random_transitions(4)
+    assert model.encoder(batch)["embedding"].dtype == torch.float32
+    with bf16_convolutions():  # the switch acts through this block only: outside it, fp32
+        inside = model.encoder(batch.clone())["embedding"]
+    outside = model.encoder(batch.clone())["embedding"]
+    assert inside.dtype == torch.float32 and not torch.equal(inside, outside)
 
 
 def test_replica_copies_the_coefficients_and_targets_but_shares_nothing():

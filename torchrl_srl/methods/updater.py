@@ -19,6 +19,11 @@ Speed without other maths: Adam runs on all parameters at once (``foreach``: bit
 per-tensor loop's update, ~0.6 ms less per step on CPU, where it is not the default), and with
 ``compile=True`` each loss is ``torch.compile`` d on first use (the time it took is logged and
 kept in :attr:`Updater.compile_s`); bench/training_rate.py measures both.
+
+Other maths, off by default: ``precision="bf16"`` runs the pixel encoder's convolutions in the
+updates' losses in bfloat16 (:func:`~torchrl_srl.modules.encoders.bf16_convolutions`); all else,
+acting, evaluation and the Q-fix snapshot included, stays fp32. No learning check supports it
+yet; docs/benchmarks.md has its speed.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from torchrl.objectives import HardUpdate
 
 from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.modules import SRLModel, reusing_embeddings
+from torchrl_srl.modules.encoders import bf16_convolutions
 from torchrl_srl.objectives import (
     QFixLoss,
     SRLLoss,
@@ -46,6 +52,9 @@ from torchrl_srl.objectives import (
 from torchrl_srl.objectives.calibration import embedding_gradient_norm
 
 log = logging.getLogger(__name__)
+
+#: ``Updater(precision=...)``: what the pixel encoder's convolutions compute in during updates.
+PRECISIONS = ("fp32", "bf16")
 
 
 class Updater:
@@ -65,6 +74,8 @@ class Updater:
         reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample` applies
             it); what the replay buffer stores, and every logged reward, stays unscaled.
         compile: ``torch.compile`` each loss on its first use (same maths).
+        precision: ``"fp32"``, or ``"bf16"``: the pixel encoder's convolutions in the updates'
+            losses in bfloat16 (other maths; parameters, gradients and Adam stay fp32).
 
     >>> from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
     >>> from torchrl_srl.envs.specs import random_transitions
@@ -96,6 +107,7 @@ class Updater:
         trainable: str = "all",
         reward_scale: float = 1.0,
         compile: bool = False,
+        precision: str = "fp32",
     ) -> None:
         if METHODS.get(method).needs_srl_terms and not terms:
             raise ValueError(f"method {method!r} needs at least one SRL term, got terms={terms!r}")
@@ -111,6 +123,8 @@ class Updater:
             raise ValueError(f"reward_scale must be a positive number, got {reward_scale!r}")
         if not isinstance(compile, bool):
             raise ValueError(f"compile must be true or false, got {compile!r}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         if qfix_coef < 0 or srl_coef < 0:
             raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
         self.model = model
@@ -130,6 +144,7 @@ class Updater:
             trainable=trainable,
             reward_scale=reward_scale,
             compile=compile,
+            precision=precision,
         )
         self.reward_scale = float(reward_scale)
         self.alt_phase_updates = alt_phase_updates
@@ -171,6 +186,7 @@ class Updater:
         self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas, foreach=True)
         self.num_updates = 0  # gradient steps taken, all phases
         self.compile = compile
+        self.precision = precision
         self.compile_s = 0.0  # seconds spent compiling (first calls of the compiled losses)
         self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
 
@@ -222,6 +238,12 @@ class Updater:
         return sample_scaled(replay_buffer, num_experiences, self.reward_scale)
 
     def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
+        if self.precision == "bf16":
+            with bf16_convolutions():
+                return self._losses_at_precision(loss_module, batch)
+        return self._losses_at_precision(loss_module, batch)
+
+    def _losses_at_precision(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
         if not self.compile:
             return loss_module(batch)
         compiled = self._compiled.get(id(loss_module))

@@ -18,6 +18,10 @@ identically in training and evaluation, and makes ``embedding(o)`` a function of
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+from collections.abc import Iterator
+
 import torch
 from torch import nn
 
@@ -29,6 +33,21 @@ EMBEDDING_DIM = 30
 
 #: Nature-DQN convolutions (Mnih et al. 2015): (out channels, kernel, stride).
 NATURE_CONVS: tuple[tuple[int, int, int], ...] = ((32, 8, 4), (64, 4, 2), (64, 3, 1))
+
+
+_BF16_CONVOLUTIONS = contextvars.ContextVar("torchrl_srl_bf16_convolutions", default=False)
+
+
+@contextlib.contextmanager
+def bf16_convolutions() -> Iterator[None]:
+    """Within this block :class:`PixelEncoder` runs its convolutions (with their GroupNorm and
+    ReLU) under ``torch.autocast`` to bfloat16 and its final linear layer in fp32: other maths,
+    for ``Updater(precision="bf16")``. Elsewhere (acting, evaluation) it computes in fp32."""
+    token = _BF16_CONVOLUTIONS.set(True)
+    try:
+        yield
+    finally:
+        _BF16_CONVOLUTIONS.reset(token)
 
 
 def _conv_out(size: int) -> int:
@@ -65,7 +84,13 @@ class PixelEncoder(nn.Sequential):
     def forward(self, pixels: torch.Tensor) -> torch.Tensor:
         batch_shape = pixels.shape[:-3]
         image = normalise_pixels(pixels.reshape(-1, *pixels.shape[-3:]))
-        return super().forward(image).reshape(*batch_shape, -1)
+        if not _BF16_CONVOLUTIONS.get():
+            return super().forward(image).reshape(*batch_shape, -1)
+        *convolutions, flatten, linear = self
+        with torch.autocast(image.device.type, dtype=torch.bfloat16):
+            for layer in convolutions:
+                image = layer(image)
+        return linear(flatten(image).float()).reshape(*batch_shape, -1)
 
 
 class TrackEncoder(nn.Sequential):

@@ -345,6 +345,8 @@ def _make_agent(cfg: DictConfig, env, modalities, coefs):
         # The learner's rewards are eq. (12) times this; replay and logs keep eq. (12).
         reward_scale=cfg.rl.reward_scale,
         compile=cfg.compile,
+        # Run directories saved before precision existed computed in fp32.
+        precision=cfg.get("precision", "fp32"),
     )
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     return model, updater, explore, None
