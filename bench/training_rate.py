@@ -3,7 +3,7 @@ revision's loop in the same process.
 
 Each run is the library's own ``train()`` (the recipes' config: pixels+track+car on the stand-in,
 one car, 1 thread) with evaluation and checkpoints pushed past the end of the run. Its collector
-is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
+(``make_collector``'s, or TorchRL's ``Collector`` in loops before it) is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
 at a block boundary: after ``--warmup`` random steps, the replay warm-up (``buffer.min_size``),
 the coefficient calibration and one more untimed block, each run times ``--rounds`` blocks of at
 least ``--block`` env steps (chunks are whole episodes). With ``--base REV`` the same loop of
@@ -148,16 +148,17 @@ def updater_class(loop, method: str) -> type:
     return loop.Updater
 
 
-def paced(collector: type, run, pacer: Pacer) -> tuple[type, object]:
-    """A subclass of a loop's Collector (pauses at block boundaries) and an updater's ``run``
-    that times itself, to be set on the loop module and on the updater class for one run."""
+def paced(collectors: dict, run, pacer: Pacer) -> tuple[dict, object]:
+    """Replacements for a loop module's collector (pauses at block boundaries), to be set as
+    the module's attributes for one run, and an updater's ``run`` that times itself.
+    ``collectors`` holds either the module's ``make_collector`` (the current loop) or
+    ``Collector`` (TorchRL's, as loops before ``make_collector`` used it)."""
 
-    class PacedCollector(collector):
-        def __iter__(self):
-            for batch in super().__iter__():
-                yield batch
-                if not pacer.chunk_done(batch.numel()):
-                    return
+    def pause_after_chunks(chunks):
+        for batch in chunks:
+            yield batch
+            if not pacer.chunk_done(batch.numel()):
+                return
 
     def timed_run(self, *args, **kwargs):
         start = time.process_time()
@@ -166,7 +167,31 @@ def paced(collector: type, run, pacer: Pacer) -> tuple[type, object]:
         finally:
             pacer.update_s += time.process_time() - start
 
-    return PacedCollector, timed_run
+    replaced = {}
+    if "make_collector" in collectors:
+
+        class PacedChunks:
+            def __init__(self, collector) -> None:
+                self.collector = collector
+
+            def __iter__(self):
+                return pause_after_chunks(iter(self.collector))
+
+            def shutdown(self) -> None:
+                self.collector.shutdown()
+
+        def make_collector(*args, **kwargs):
+            return PacedChunks(collectors["make_collector"](*args, **kwargs))
+
+        replaced["make_collector"] = make_collector
+    else:
+
+        class PacedCollector(collectors["Collector"]):
+            def __iter__(self):
+                return pause_after_chunks(super().__iter__())
+
+        replaced["Collector"] = PacedCollector
+    return replaced, timed_run
 
 
 class Side:
@@ -191,13 +216,18 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
         updater = updater_class(side.loop, method)
+        collector = "make_collector" if hasattr(side.loop, "make_collector") else "Collector"
         # (object, attribute, its own value or None where it inherits one), to put back after.
         saved[side.label] = [
-            (side.loop, "Collector", side.loop.Collector),
+            (side.loop, collector, getattr(side.loop, collector)),
             (updater, "run", vars(updater).get("run")),
         ]
-        # train() looks the Collector up as it builds the run, in the run's first turn.
-        side.loop.Collector, updater.run = paced(side.loop.Collector, updater.run, pacer)
+        # train() looks the collector up as it builds the run, in the run's first turn.
+        replaced, updater.run = paced(
+            {collector: getattr(side.loop, collector)}, updater.run, pacer
+        )
+        for name, wrapper in replaced.items():
+            setattr(side.loop, name, wrapper)
         run_dir = str(folder / f"{method}-{side.label}")
         threads[side.label] = threading.Thread(
             target=pacer.run, args=(side.loop.train, cfg, run_dir), daemon=True

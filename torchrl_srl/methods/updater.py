@@ -19,6 +19,11 @@ Speed without other maths: Adam runs on all parameters at once (``foreach``: bit
 per-tensor loop's update, ~0.6 ms less per step on CPU, where it is not the default), and with
 ``compile=True`` each loss is ``torch.compile`` d on first use (the time it took is logged and
 kept in :attr:`Updater.compile_s`); bench/training_rate.py measures both.
+
+Other maths, off by default: ``precision="bf16"`` runs the pixel encoder's convolutions in the
+updates' losses in bfloat16 (:func:`~torchrl_srl.modules.encoders.bf16_convolutions`); all else,
+acting, evaluation and the Q-fix snapshot included, stays fp32. No learning check supports it
+yet; docs/benchmarks.md has its speed.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from torchrl.objectives import HardUpdate
 
 from torchrl_srl.methods.base import BaseUpdater
 from torchrl_srl.modules import SRLModel, reusing_embeddings
+from torchrl_srl.modules.encoders import bf16_convolutions
 from torchrl_srl.objectives import (
     QFixLoss,
     SRLLoss,
@@ -42,6 +48,9 @@ from torchrl_srl.objectives import (
     unique_parameters,
 )
 from torchrl_srl.objectives.calibration import embedding_gradient_norm
+
+#: ``Updater(precision=...)``: what the pixel encoder's convolutions compute in during updates.
+PRECISIONS = ("fp32", "bf16")
 
 
 class Updater(BaseUpdater):
@@ -62,6 +71,8 @@ class Updater(BaseUpdater):
         reward_scale: the losses see ``("next", "reward")`` times this (:meth:`sample` applies
             it); what the replay buffer stores, and every logged reward, stays unscaled.
         compile: ``torch.compile`` each loss on its first use (same maths).
+        precision: ``"fp32"``, or ``"bf16"``: the pixel encoder's convolutions in the updates'
+            losses in bfloat16 (other maths; parameters, gradients and Adam stay fp32).
 
     >>> from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
     >>> from torchrl_srl.envs.specs import random_transitions
@@ -93,6 +104,7 @@ class Updater(BaseUpdater):
         trainable: str = "all",
         reward_scale: float = 1.0,
         compile: bool = False,
+        precision: str = "fp32",
     ) -> None:
         super().__init__(
             method,
@@ -109,6 +121,8 @@ class Updater(BaseUpdater):
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         if qfix_coef < 0 or srl_coef < 0:
             raise ValueError(f"srl_coef and qfix_coef must be >= 0, got {srl_coef}, {qfix_coef}")
         self.model = model
@@ -127,6 +141,7 @@ class Updater(BaseUpdater):
             trainable=trainable,
             reward_scale=reward_scale,
             compile=compile,
+            precision=precision,
         )
         self.alt_phase_updates = alt_phase_updates
         self.dqn = make_dqn_loss(model, gamma=gamma)
@@ -164,6 +179,7 @@ class Updater(BaseUpdater):
             if p.requires_grad
         ]
         self.optimizer = torch.optim.Adam(parameters, lr=lr, betas=betas, foreach=True)
+        self.precision = precision
 
     # -- state ------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -208,6 +224,12 @@ class Updater(BaseUpdater):
         return clone
 
     # -- updates ------------------------------------------------------------------------------
+    def _losses(self, loss_module: SRLLoss, batch: TensorDictBase) -> TensorDictBase:
+        if self.precision == "bf16":
+            with bf16_convolutions():
+                return super()._losses(loss_module, batch)
+        return super()._losses(loss_module, batch)
+
     def rl_phase(self, batches: Sequence[TensorDictBase], metrics: dict) -> None:
         for batch in batches:
             self.step(self.rl_loss, batch, metrics)
