@@ -5,6 +5,7 @@
     python recipes/reproduce.py experiment=fig5 budget=full hydra/launcher=submitit_slurm \\
         hydra.launcher.partition=<partition> hydra.launcher.timeout_min=1440
     python recipes/reproduce.py experiment=fig4 seeds=1 results_root=/data/srl
+    python recipes/reproduce.py experiment=fig3 stop_by=18:00 run_minutes=60  # none cut off
 
 Runs go to <results_root>/<experiment>-<budget>/ (a variant shared with another experiment runs
 in that one's folder). Launching again skips complete runs and resumes killed ones. The
@@ -21,11 +22,11 @@ from torchrl_srl.experiments.launch import launch_pending, run_one
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
 
 
-def reproduce(cfg: DictConfig) -> None:
+def reproduce(cfg: DictConfig) -> str | None:
     if cfg.run_id is None:
         launch_pending(cfg, reproduce, CONFIG_DIR)
-    else:  # a job launched by launch_pending
-        run_one(cfg, CONFIG_DIR)
+        return None
+    return run_one(cfg, CONFIG_DIR)  # a job launched by launch_pending
 
 
 main = hydra.main(config_path="config", config_name="reproduce", version_base="1.3")(reproduce)

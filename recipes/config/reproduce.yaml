@@ -10,6 +10,8 @@ variants: null             # a list of the experiment's variants to run only tho
 track_set: procedural      # the recipes' track set (tracks/<name>.yaml: its pool); torcs: real TORCS
 modalities: null           # e.g. [track,car]: every run's env.modalities; null: the recipes' three
 train_tracks: null         # a list of the pool's tracks to train on only those; null: all four
+stop_by: null              # HH:MM or YYYY-MM-DDTHH:MM (local): start no run that would end after it
+run_minutes: null          # with stop_by: the longest a run of this launch takes, in minutes
 run_id: null               # set by reproduce for each job it launches: the run that job makes
 
 hydra:

@@ -1,6 +1,7 @@
 """recipes/reproduce.py end to end: a small grid through Hydra's launcher plugins, then the
 report on it. The runs are real recipe runs at a budget of a few seconds."""
 
+import datetime
 import json
 import os
 import subprocess
@@ -84,3 +85,34 @@ def test_an_unknown_experiment_lists_the_known_ones(tmp_path):
     launched = _reproduce(tmp_path, "experiment=fig9")
     assert launched.returncode != 0
     assert "fig9" in launched.stderr and "fig3" in launched.stderr and "fig6" in launched.stderr
+
+
+def test_stop_by_starts_no_run_that_would_end_after_it_and_rejects_a_bad_time(tmp_path):
+    grid = ("experiment=fig3", "variants=[rl]", "train_tracks=[track1]", "seeds=1")
+    late = _reproduce(tmp_path, *grid, "stop_by=2000-01-01T00:00", "run_minutes=1")
+    assert late.returncode == 0, late.stderr[-3000:]
+    assert "1 runs not started: they would end after stop_by=2000-01-01T00:00" in (
+        late.stdout + late.stderr
+    )
+    assert not (tmp_path / "results" / "fig3-tiny" / "rl" / "track1" / "seed0").exists()
+    bad = _reproduce(tmp_path, *grid, "stop_by=noon", "run_minutes=1")
+    assert bad.returncode != 0
+    assert "stop_by='noon': expected a local time as HH:MM or YYYY-MM-DDTHH:MM" in bad.stderr
+
+
+def test_a_run_starts_only_if_run_minutes_from_now_is_before_stop_by():
+    from omegaconf import OmegaConf
+
+    from torchrl_srl.experiments.launch import too_late_to_start
+
+    now = datetime.datetime(2026, 12, 17, 21, 0)
+    at = OmegaConf.create({"stop_by": "2026-12-17T22:00", "run_minutes": 50})
+    assert not too_late_to_start(at, now)
+    assert too_late_to_start(at, now + datetime.timedelta(minutes=11))
+    today = OmegaConf.create({"stop_by": "23:30", "run_minutes": 30})
+    assert too_late_to_start(
+        today, datetime.datetime.combine(datetime.date.today(), datetime.time(23, 1))
+    )
+    assert not too_late_to_start(OmegaConf.create({"stop_by": None, "run_minutes": None}), now)
+    with pytest.raises(ValueError, match=r"stop_by needs run_minutes.*got run_minutes=None"):
+        too_late_to_start(OmegaConf.create({"stop_by": "23:30", "run_minutes": None}), now)

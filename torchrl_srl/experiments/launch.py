@@ -10,6 +10,7 @@ killed at any point loses no finished run; launching again skips those and resum
 
 from __future__ import annotations
 
+import datetime
 import logging
 from collections.abc import Callable
 from pathlib import Path
@@ -61,8 +62,52 @@ def _modalities(cfg: DictConfig) -> list[str] | None:
     return None if cfg.modalities is None else list(cfg.modalities)
 
 
+#: What a job returns when ``stop_by`` leaves it too little time to start.
+NOT_STARTED = "not started"
+
+
+def deadline(cfg: DictConfig) -> tuple[datetime.datetime, float] | None:
+    """(``stop_by``, ``run_minutes``) of a reproduce config, or None without ``stop_by``.
+
+    ``stop_by``: local time as ``HH:MM`` (today) or ``YYYY-MM-DDTHH:MM``; ``run_minutes``: the
+    longest a run of this launch takes. A job whose run would end after ``stop_by`` does not
+    start, so that a launch cut off at a known time leaves no run half done.
+    """
+    stop_by, minutes = cfg.get("stop_by"), cfg.get("run_minutes")
+    if stop_by is None:
+        return None
+    text = str(stop_by)
+    try:
+        if len(text) <= 5:
+            clock = datetime.time.fromisoformat(text)
+            when = datetime.datetime.combine(datetime.date.today(), clock)
+        else:
+            when = datetime.datetime.fromisoformat(text)
+    except ValueError:
+        raise ValueError(
+            f"stop_by={text!r}: expected a local time as HH:MM or YYYY-MM-DDTHH:MM"
+        ) from None
+    if isinstance(minutes, bool) or not isinstance(minutes, int | float) or not minutes > 0:
+        raise ValueError(
+            f"stop_by needs run_minutes, the longest a run takes in minutes (a number > 0), "
+            f"got run_minutes={minutes!r}"
+        )
+    return when, float(minutes)
+
+
+def too_late_to_start(cfg: DictConfig, now: datetime.datetime | None = None) -> bool:
+    """Whether a run started ``now`` would end after the config's ``stop_by``."""
+    limit = deadline(cfg)
+    if limit is None:
+        return False
+    when, minutes = limit
+    now = now or datetime.datetime.now()
+    return now + datetime.timedelta(minutes=minutes) > when
+
+
 def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -> None:
     """Launch every run of the grid that is not complete; raises naming the runs that failed."""
+    deadline(cfg)  # a bad stop_by or run_minutes fails before anything is written
     root, budget, runs = grid_of(cfg, config_dir)
     folder = root / folder_name(cfg.experiment.name, budget, cfg.track_set)
     write_manifest(
@@ -96,6 +141,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         [run for run in pending if run.variant != DATASET_ID],
     ]
     failed: list[str] = []
+    not_started: list[str] = []
     launched = 0
     for stage in stages:
         if not stage:
@@ -110,10 +156,21 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         launched += len(stage)
         for run, result in zip(stage, results, strict=True):
             try:
-                _ = result.return_value  # re-raises the job's exception
+                returned = result.return_value  # re-raises the job's exception
             except Exception as error:
                 log.error("run %s failed: %r", run.run_id, error)
                 failed.append(run.run_id)
+            else:
+                if returned == NOT_STARTED:
+                    not_started.append(run.run_id)
+    if not_started:
+        log.info(
+            "%d runs not started: they would end after stop_by=%s (run_minutes=%s): %s",
+            len(not_started),
+            cfg.stop_by,
+            cfg.run_minutes,
+            not_started,
+        )
     if failed:
         raise RuntimeError(
             f"{len(failed)} of {len(pending)} launched runs failed: {failed} (their logs are "
@@ -139,8 +196,12 @@ def _configured_launcher(cfg: DictConfig, task_function: Callable):
     )
 
 
-def run_one(cfg: DictConfig, config_dir: Path) -> None:
-    """The job for ``cfg.run_id``: its recipe run, with the experiment's shared c_i."""
+def run_one(cfg: DictConfig, config_dir: Path) -> str:
+    """The job for ``cfg.run_id``: its recipe run, with the experiment's shared c_i. Returns
+    :data:`NOT_STARTED` where ``stop_by`` leaves the run too little time, else ``"done"``."""
+    if too_late_to_start(cfg):
+        log.info("%s not started: it would end after stop_by=%s", cfg.run_id, cfg.stop_by)
+        return NOT_STARTED
     root, _, runs = grid_of(cfg, config_dir)
     by_id = {run.run_id: run for run in runs}
     if cfg.run_id not in by_id:
@@ -169,3 +230,4 @@ def run_one(cfg: DictConfig, config_dir: Path) -> None:
         pretrain_and_train(run_cfg, run_dir)
     else:
         train(run_cfg, run_dir)
+    return "done"
