@@ -7,7 +7,7 @@ import torch
 from torchrl.collectors import Collector
 
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.training.collection import EpisodeCollector, make_collector
+from torchrl_srl.training.collection import EpisodeCollector, make_collector, torchrl_collector
 from torchrl_srl.training.factory import make_env, make_exploration_policy
 from torchrl_srl.training.loop import _POLICY_OUTPUTS, run_env_kwargs
 
@@ -42,17 +42,8 @@ def test_episode_chunks_and_rng_draws_are_the_collectors(smoke_config, modalitie
     for name in ("torchrl", "lean"):
         env, policy = _setup(smoke_config, modalities)
         if name == "torchrl":
-            collector = Collector(
-                env,
-                policy,
-                frames_per_batch=1,
-                total_frames=-1,
-                trajs_per_batch=1,
-                traj_format="cat",
-                init_random_frames=50,  # ends within an episode
-                auto_register_policy_transforms=False,
-                device="cpu",
-            )
+            # 50 random steps: they end within an episode.
+            collector = torchrl_collector(env, policy, init_random_frames=50, device="cpu")
         else:
             collector = EpisodeCollector(env, policy, init_random_frames=50)
         after_setup = torch.get_rng_state()

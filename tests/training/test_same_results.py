@@ -5,10 +5,10 @@ the same episode and evaluation records and bitwise the same final parameters.""
 import json
 
 import torch
-from torchrl.collectors import Collector
 
 from torchrl_srl.objectives import qfix
 from torchrl_srl.training import loop
+from torchrl_srl.training.collection import torchrl_collector
 from torchrl_srl.training.loop import train
 
 #: A short pixel run with enough updates (34 of each phase) for both speed-ups to act.
@@ -31,22 +31,7 @@ def _without_speedups(monkeypatch) -> None:
         torch.optim, "Adam", lambda params, foreach=None, **kw: adam(params, foreach=False, **kw)
     )
     monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
-    monkeypatch.setattr(loop, "make_collector", _torchrl_collector)
-
-
-def _torchrl_collector(env, policy, *, init_random_frames, device):
-    """The loop's collector before EpisodeCollector: TorchRL's, one episode per chunk."""
-    return Collector(
-        env,
-        policy,
-        frames_per_batch=1,
-        total_frames=-1,
-        trajs_per_batch=1,
-        traj_format="cat",
-        init_random_frames=init_random_frames,
-        auto_register_policy_transforms=False,
-        device=device,
-    )
+    monkeypatch.setattr(loop, "make_collector", torchrl_collector)  # before EpisodeCollector
 
 
 def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(

@@ -103,9 +103,15 @@ class EpisodeCollector:
 
 def make_collector(env: EnvBase, policy, *, init_random_frames: int, device) -> object:
     """The training loop's collector of whole episodes: :class:`EpisodeCollector` for one car,
-    TorchRL's ``Collector`` (one complete episode per car per chunk) for several."""
+    :func:`torchrl_collector` for several."""
     if tuple(env.batch_size) == (1,):
         return EpisodeCollector(env, policy, init_random_frames=init_random_frames)
+    return torchrl_collector(env, policy, init_random_frames=init_random_frames, device=device)
+
+
+def torchrl_collector(env: EnvBase, policy, *, init_random_frames: int, device) -> Collector:
+    """TorchRL's ``Collector`` yielding one complete episode per car per chunk (what
+    :class:`EpisodeCollector` reproduces for one car)."""
     return Collector(
         env,
         policy,
