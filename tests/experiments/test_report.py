@@ -45,11 +45,13 @@ def test_diagnostics_are_aggregated_per_variant_and_train_or_test(results_folder
     assert diagnostics["alt"]["train"]["knn_mse"] == {
         "mean": 0.5,
         "half_std": 0.0,
+        "median": 0.5,
         "n": 8,
         "undefined": 0,
     }
     assert (
-        "| alt | test | probe_r2/track_pos | 0.500 ± 0.000 (n=24) |" in paths["table"].read_text()
+        "| alt | test | probe_r2/track_pos | 0.500 ± 0.000, median 0.500 (n=24) |"
+        in paths["table"].read_text()
     )
 
 
@@ -59,7 +61,20 @@ def test_an_undefined_diagnostic_is_left_out_and_counted(results_folder):
         evaluations.read_text().replace('"train/knn_mse": 1.0', '"train/knn_mse": NaN')
     )
     entry = build_summary(results_folder)["diagnostics"]["rl"]["train"]["knn_mse"]
-    assert entry == {"mean": 1.0, "half_std": 0.0, "n": 7, "undefined": 1}
+    assert entry == {"mean": 1.0, "half_std": 0.0, "median": 1.0, "n": 7, "undefined": 1}
+
+
+def test_the_median_of_a_diagnostic_is_reported_beside_its_mean(results_folder):
+    # One run's probe failing badly on one track decides an unbounded R^2's mean, not its median.
+    evaluations = results_folder / "rl" / "track1" / "seed0" / "eval.jsonl"
+    lines = evaluations.read_text().splitlines()
+    before = build_summary(results_folder)["diagnostics"]["rl"]["test"]["probe_r2/track_pos"]
+    last = json.loads(lines[-1])
+    last["diagnostics"]["probe_r2/track_pos"] = -1e9
+    lines[-1] = json.dumps(last)
+    evaluations.write_text("\n".join(lines) + "\n")
+    entry = build_summary(results_folder)["diagnostics"]["rl"]["test"]["probe_r2/track_pos"]
+    assert entry["median"] == before["median"] == before["mean"] and entry["mean"] < -1e7
 
 
 def test_a_missing_run_is_named(results_folder):

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 from collections import defaultdict
 from pathlib import Path
 
@@ -179,9 +180,13 @@ def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
             # statistic is over the runs where it is defined, and says how many those are.
             finite = [value for value in series if math.isfinite(value)]
             mean, half_std = mean_half_std(finite) if finite else (None, None)
+            # R^2 has no lower bound: one run whose probe fails badly on a track where the
+            # quantity barely varies (a car standing still) can decide the mean; the median
+            # says what a typical run shows.
             summary.setdefault(variant, {}).setdefault(kind, {})[name] = {
                 "mean": mean,
                 "half_std": half_std,
+                "median": statistics.median(finite) if finite else None,
                 "n": len(finite),
                 "undefined": len(series) - len(finite),
             }
@@ -238,7 +243,7 @@ def report_markdown(summary: dict) -> str:
     if summary["diagnostics"]:
         lines += [
             "",
-            "## Diagnostics at the last evaluation (mean ± ½std over runs)",
+            "## Diagnostics at the last evaluation (mean ± ½std and median over runs)",
             "",
             "| variant | tracks | diagnostic | value |",
             "|---|---|---|---|",
@@ -249,7 +254,8 @@ def report_markdown(summary: dict) -> str:
                     value = (
                         "undefined"
                         if entry["mean"] is None
-                        else f"{entry['mean']:.3f} ± {entry['half_std']:.3f} (n={entry['n']})"
+                        else f"{entry['mean']:.3f} ± {entry['half_std']:.3f}, median "
+                        f"{entry['median']:.3f} (n={entry['n']})"
                     )
                     lines.append(f"| {variant} | {kind} | {name} | {value} |")
     return "\n".join(lines) + "\n"
