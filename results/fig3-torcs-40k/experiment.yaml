@@ -5,6 +5,7 @@ seeds: 2
 modalities:
 - track
 - car
+track_set: torcs
 compare:
 - - sim
   - rl
