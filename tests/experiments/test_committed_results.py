@@ -1,0 +1,25 @@
+"""Every committed report under results/ is what the report command makes of the committed
+records: nobody edited a table by hand, and no record changed without its report."""
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from torchrl_srl.experiments.report import write_report
+
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+REPORTED = sorted(p.parent for p in RESULTS.glob("*/table1.md"))
+
+
+def test_there_is_a_committed_report():
+    assert REPORTED, f"no results/<folder>/table1.md under {RESULTS}"
+
+
+@pytest.mark.parametrize("folder", REPORTED, ids=[p.name for p in REPORTED])
+def test_a_committed_report_is_what_the_report_command_regenerates(folder, tmp_path):
+    copy = tmp_path / folder.name
+    shutil.copytree(folder, copy, ignore=shutil.ignore_patterns("table1.md", "summary.json"))
+    write_report(copy)
+    for name in ("table1.md", "summary.json"):
+        assert (copy / name).read_text() == (folder / name).read_text(), name
