@@ -1,0 +1,34 @@
+experiment: fig3
+figure: fig3
+budget: short
+seeds: 1
+modalities: null
+track_set: procedural
+compare:
+- - sim
+  - rl
+- - alt
+  - rl
+- - alt
+  - sim
+- - alt
+  - alt_noqfix
+variants:
+- rl
+runs:
+- variant: rl
+  train_track: track1
+  seed: 0
+  dir: rl/track1/seed0
+- variant: rl
+  train_track: track2
+  seed: 0
+  dir: rl/track2/seed0
+- variant: rl
+  train_track: track3
+  seed: 0
+  dir: rl/track3/seed0
+- variant: rl
+  train_track: track4
+  seed: 0
+  dir: rl/track4/seed0
