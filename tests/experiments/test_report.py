@@ -124,3 +124,19 @@ def test_runs_shared_with_another_experiment_are_read_from_its_folder(results_fo
     OmegaConf.save(manifest, other / "experiment.yaml")
     paths = write_report(other)
     assert paths["figure"].name == "fig4.png"
+
+
+def test_a_variant_lacking_runs_that_another_has_is_named(results_folder):
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    manifest.runs = [r for r in manifest.runs if not (r.variant == "alt" and r.seed == 1)]
+    manifest.runs = [
+        r for r in manifest.runs if not (r.variant == "rl" and r.train_track == "track4")
+    ]
+    OmegaConf.save(manifest, results_folder / "experiment.yaml")
+    with pytest.raises(ValueError, match=r"different train tracks or seeds") as error:
+        build_summary(results_folder)
+    message = str(error.value)
+    assert "alt/track1/seed1" in message and "alt/track3/seed1" in message
+    assert "rl/track4/seed0" in message and "seeds=2" in message
+    # Only the cells some variant ran are asked for: nobody ran track4 at seed 1.
+    assert "track4/seed1" not in message and "rl/track1" not in message

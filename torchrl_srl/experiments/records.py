@@ -3,8 +3,9 @@
 Only each run's ``config.yaml``, ``episodes.jsonl`` and ``eval.jsonl`` are read (no model, no
 checkpoint), so a folder of records can be committed and reported anywhere. A folder is refused,
 naming the runs, when runs of its manifest are missing or unfinished (no evaluation at the
-run's last step), when its runs ran different budgets, or when a run has no first episode (the 0
-of the paper's scale).
+run's last step), when its variants do not cover the same train tracks and seeds (a grid part
+launched), when its runs ran different budgets, or when a run has no first episode (the 0 of
+the paper's scale).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
             f"(no evaluation at their last step): {missing}; launch "
             f"{relaunch_command(manifest)} to finish them"
         )
+    _refuse_uneven_grid(folder, manifest, runs)
     budgets: dict[tuple[int, int], list[str]] = {}
     for run in runs:
         budgets.setdefault((run.total_steps, run.eval_interval_steps), []).append(run.name)
@@ -64,6 +66,27 @@ def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
             f"{without_first}"
         )
     return manifest, runs
+
+
+def _refuse_uneven_grid(folder: Path, manifest: DictConfig, runs: list[RunRecords]) -> None:
+    """Refuse a grid whose variants ran different (train track, seed) cells: the report compares
+    variants run for run, so each needs every cell that any variant has."""
+    cells = {(run.train_track, run.seed) for run in runs}
+    have: dict[str, set] = {}
+    for run in runs:
+        have.setdefault(run.variant, set()).add((run.train_track, run.seed))
+    lacking = {
+        variant: [f"{variant}/{track}/seed{seed}" for track, seed in sorted(cells - own)]
+        for variant, own in have.items()
+        if cells - own
+    }
+    if lacking:
+        seeds = max(int(manifest.seeds), 1 + max(seed for _, seed in cells))
+        command = relaunch_command(OmegaConf.merge(manifest, {"seeds": seeds}))
+        raise ValueError(
+            f"{folder}: its variants ran different train tracks or seeds, and the report compares "
+            f"them on the same runs; missing: {lacking}; launch {command} to run them"
+        )
 
 
 def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
