@@ -15,6 +15,8 @@ compare:
   - alt_noqfix
 variants:
 - rl
+- sim
+- alt
 runs:
 - variant: rl
   train_track: track1
@@ -32,3 +34,19 @@ runs:
   train_track: track4
   seed: 0
   dir: rl/track4/seed0
+- variant: sim
+  train_track: track1
+  seed: 0
+  dir: sim/track1/seed0
+- variant: sim
+  train_track: track2
+  seed: 0
+  dir: sim/track2/seed0
+- variant: alt
+  train_track: track1
+  seed: 0
+  dir: alt/track1/seed0
+- variant: alt
+  train_track: track2
+  seed: 0
+  dir: alt/track2/seed0
