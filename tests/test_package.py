@@ -41,3 +41,19 @@ def test_readme_opens_with_two_commands_and_ci_runs_the_second_verbatim():
     assert "[test" in install_and_test
     ci = (ROOT / ".ci" / "run").read_text()
     assert install_and_test in ci.splitlines()
+
+
+def test_any_two_test_folders_collect_together():
+    """Each test folder has a conftest.py; --doctest-modules imports them as modules, and
+    without package __init__ files two of them clash as 'conftest' ("import file mismatch")."""
+    folders = sorted(p.parent for p in (ROOT / "tests").rglob("conftest.py"))
+    folders = [f for f in folders if f != ROOT / "tests"]
+    assert len(folders) >= 2
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"]
+        + [str(f.relative_to(ROOT)) for f in folders],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stdout[-2000:]
