@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 1
+seeds: 2
 modalities: null
 track_set: procedural
 compare:
@@ -34,6 +34,14 @@ runs:
   train_track: track4
   seed: 0
   dir: rl/track4/seed0
+- variant: rl
+  train_track: track1
+  seed: 1
+  dir: rl/track1/seed1
+- variant: rl
+  train_track: track2
+  seed: 1
+  dir: rl/track2/seed1
 - variant: sim
   train_track: track1
   seed: 0
@@ -42,6 +50,14 @@ runs:
   train_track: track2
   seed: 0
   dir: sim/track2/seed0
+- variant: sim
+  train_track: track3
+  seed: 0
+  dir: sim/track3/seed0
+- variant: sim
+  train_track: track4
+  seed: 0
+  dir: sim/track4/seed0
 - variant: alt
   train_track: track1
   seed: 0
