@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 2
+seeds: 1
 modalities: null
 track_set: procedural
 compare:
@@ -17,6 +17,7 @@ variants:
 - rl
 - sim
 - alt
+- alt_noqfix
 runs:
 - variant: rl
   train_track: track1
@@ -66,3 +67,11 @@ runs:
   train_track: track2
   seed: 0
   dir: alt/track2/seed0
+- variant: alt_noqfix
+  train_track: track1
+  seed: 0
+  dir: alt_noqfix/track1/seed0
+- variant: alt_noqfix
+  train_track: track2
+  seed: 0
+  dir: alt_noqfix/track2/seed0
