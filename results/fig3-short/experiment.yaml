@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 1
+seeds: 2
 modalities: null
 track_set: procedural
 compare:
@@ -43,6 +43,14 @@ runs:
   train_track: track2
   seed: 1
   dir: rl/track2/seed1
+- variant: rl
+  train_track: track3
+  seed: 1
+  dir: rl/track3/seed1
+- variant: rl
+  train_track: track4
+  seed: 1
+  dir: rl/track4/seed1
 - variant: sim
   train_track: track1
   seed: 0
