@@ -140,3 +140,24 @@ def test_a_variant_lacking_runs_that_another_has_is_named(results_folder):
     assert "rl/track4/seed0" in message and "seeds=2" in message
     # Only the cells some variant ran are asked for: nobody ran track4 at seed 1.
     assert "track4/seed1" not in message and "rl/track1" not in message
+
+
+def test_seeds_reports_the_first_seeds_of_a_grid_whose_later_seeds_are_unfinished(
+    results_folder, capsys
+):
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    manifest.runs = [r for r in manifest.runs if not (r.variant == "alt" and r.seed == 1)]
+    OmegaConf.save(manifest, results_folder / "experiment.yaml")
+    with pytest.raises(ValueError, match=r"different train tracks or seeds"):
+        build_summary(results_folder)
+    main([str(results_folder), "--seeds", "1"])
+    out = results_folder / "seeds-1"
+    assert f"wrote {out / 'table1.md'}" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 8  # 2 variants x 4 train tracks, seed 0 only
+    assert not (results_folder / "table1.md").exists()  # the full report is left alone
+
+
+def test_seeds_below_one_is_refused_naming_the_value(results_folder):
+    with pytest.raises(ValueError, match=r"seeds=0: expected a count of seeds >= 1"):
+        build_summary(results_folder, seeds=0)

@@ -32,12 +32,18 @@ class RunRecords:
     evaluations: tuple[dict, ...]
 
 
-def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
-    """The folder's manifest and the records of every run it lists, validated."""
+def load_results(folder: Path, seeds: int | None = None) -> tuple[DictConfig, list[RunRecords]]:
+    """The folder's manifest and the records of every run it lists, validated; with ``seeds``,
+    only the runs of its first ``seeds`` seeds (a first full grid while later seeds run)."""
     folder = Path(folder)
     manifest = read_manifest(folder)
+    entries = manifest.runs
+    if seeds is not None:
+        if int(seeds) < 1:
+            raise ValueError(f"seeds={seeds}: expected a count of seeds >= 1 (1 reports seed 0)")
+        entries = [entry for entry in manifest.runs if int(entry.seed) < int(seeds)]
     runs, missing = [], []
-    for entry in manifest.runs:
+    for entry in entries:
         run = _load_run(folder, entry)
         if run is None:
             missing.append(entry.dir)
@@ -45,7 +51,7 @@ def load_results(folder: Path) -> tuple[DictConfig, list[RunRecords]]:
             runs.append(run)
     if missing:
         raise ValueError(
-            f"{folder}: {len(missing)} of {len(manifest.runs)} runs are missing or unfinished "
+            f"{folder}: {len(missing)} of {len(entries)} runs are missing or unfinished "
             f"(no evaluation at their last step): {missing}; launch "
             f"{relaunch_command(manifest)} to finish them"
         )

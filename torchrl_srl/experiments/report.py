@@ -33,9 +33,9 @@ from torchrl_srl.experiments.statistics import (
 from torchrl_srl.experiments.table1 import best_per_pair, table1_markdown
 
 
-def build_summary(folder: Path) -> dict:
-    """Everything the report shows, as plain data."""
-    manifest, runs = load_results(folder)
+def build_summary(folder: Path, seeds: int | None = None) -> dict:
+    """Everything the report shows, as plain data (of the first ``seeds`` seeds if given)."""
+    manifest, runs = load_results(folder, seeds)
     scales = folder_scales(runs)
     curves = {id(run): run_curves(run, scales) for run in runs}
     variants = list(manifest.variants)
@@ -261,14 +261,17 @@ def report_markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(folder: Path) -> dict[str, Path]:
-    """Write table1.md, <figure>.png and summary.json into ``folder``; returns their paths."""
+def write_report(folder: Path, seeds: int | None = None) -> dict[str, Path]:
+    """Write table1.md, <figure>.png and summary.json into ``folder`` (into ``folder/seeds-N``
+    for the report of the first ``seeds=N`` seeds); returns their paths."""
     folder = Path(folder)
-    summary = build_summary(folder)
+    summary = build_summary(folder, seeds)
+    out = folder if seeds is None else folder / f"seeds-{seeds}"
+    out.mkdir(exist_ok=True)
     paths = {
-        "table": folder / "table1.md",
-        "figure": folder / f"{summary['figure']}.png",
-        "summary": folder / "summary.json",
+        "table": out / "table1.md",
+        "figure": out / f"{summary['figure']}.png",
+        "summary": out / "summary.json",
     }
     paths["table"].write_text(report_markdown(summary))
     paths["summary"].write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
@@ -283,9 +286,15 @@ def write_report(folder: Path) -> dict[str, Path]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a results folder, e.g. results/fig3-short")
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help="report only the first N seeds, into <folder>/seeds-N (a first grid while more run)",
+    )
     args = parser.parse_args(argv)
     try:
-        paths = write_report(args.folder)
+        paths = write_report(args.folder, args.seeds)
     except (ValueError, FileNotFoundError) as error:
         parser.exit(2, f"report: {error}\n")
     for path in paths.values():
