@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 2
+seeds: 1
 modalities: null
 track_set: procedural
 compare:
@@ -75,6 +75,14 @@ runs:
   train_track: track2
   seed: 0
   dir: alt/track2/seed0
+- variant: alt
+  train_track: track3
+  seed: 0
+  dir: alt/track3/seed0
+- variant: alt
+  train_track: track4
+  seed: 0
+  dir: alt/track4/seed0
 - variant: alt_noqfix
   train_track: track1
   seed: 0
@@ -83,3 +91,11 @@ runs:
   train_track: track2
   seed: 0
   dir: alt_noqfix/track2/seed0
+- variant: alt_noqfix
+  train_track: track3
+  seed: 0
+  dir: alt_noqfix/track3/seed0
+- variant: alt_noqfix
+  train_track: track4
+  seed: 0
+  dir: alt_noqfix/track4/seed0
