@@ -161,3 +161,16 @@ def test_seeds_reports_the_first_seeds_of_a_grid_whose_later_seeds_are_unfinishe
 def test_seeds_below_one_is_refused_naming_the_value(results_folder):
     with pytest.raises(ValueError, match=r"seeds=0: expected a count of seeds >= 1"):
         build_summary(results_folder, seeds=0)
+
+
+@pytest.mark.parametrize(("manifest_seeds", "report_seeds", "reported"), [(1, None, 2), (2, 1, 1)])
+def test_the_seed_count_is_that_of_the_runs_reported_not_the_last_launch(
+    results_folder, manifest_seeds, report_seeds, reported
+):
+    # A launch with seeds=1 (seed 0's missing runs) leaves seeds: 1 in a 2-seed grid's manifest.
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    manifest.seeds = manifest_seeds
+    OmegaConf.save(manifest, results_folder / "experiment.yaml")
+    paths = write_report(results_folder, report_seeds)
+    assert json.loads(paths["summary"].read_text())["seeds"] == reported
+    assert f"{reported} seed(s) x 4 train tracks, {8 * reported} runs" in paths["table"].read_text()

@@ -82,7 +82,8 @@ def build_summary(folder: Path, seeds: int | None = None) -> dict:
             "experiment": manifest.experiment,
             "figure": manifest.figure,
             "budget": manifest.budget,
-            "seeds": manifest.seeds,
+            # The seeds reported, not the manifest's count (the last launch's value).
+            "seeds": len({run.seed for run in runs}),
             "runs": len(runs),
             "total_steps": runs[0].total_steps,
             "variants": variants,
