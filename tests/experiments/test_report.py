@@ -174,3 +174,13 @@ def test_the_seed_count_is_that_of_the_runs_reported_not_the_last_launch(
     paths = write_report(results_folder, report_seeds)
     assert json.loads(paths["summary"].read_text())["seeds"] == reported
     assert f"{reported} seed(s) x 4 train tracks, {8 * reported} runs" in paths["table"].read_text()
+
+
+def test_a_one_seed_report_gives_no_intervals_rather_than_zero_width_ones(results_folder):
+    paths = write_report(results_folder, seeds=1)
+    summary = json.loads(paths["summary"].read_text())
+    assert summary["final"]["alt"]["test"]["iqm_ci"] == [None, None]
+    assert summary["comparisons"][0]["probability_of_improvement_test_ci"] == [None, None]
+    table = paths["table"].read_text()
+    assert "P(alt > rl) on test = 1.00 (no CI: one run a task)" in table
+    assert table.count("(no CI: one run a task)") == 1 + 2 * 2  # the finding, 2 variants x 2

@@ -48,3 +48,17 @@ def test_intervals_are_deterministic_and_contain_the_point():
 
 def test_mean_half_std_is_the_papers_statistic():
     assert mean_half_std([1.0, 3.0]) == (2.0, 0.5)
+
+
+def test_one_run_a_task_gives_the_point_and_no_interval():
+    # Every stratified resample of one run a task is the matrix itself: a zero-width interval
+    # would read as certainty.
+    one = SCORES[:1]
+    for point, low, high in (
+        iqm_with_ci(one),
+        mean_with_ci(one),
+        probability_of_improvement(one + 0.5, one),
+        probability_of_improvement(SCORES, one),
+    ):
+        assert np.isfinite(point) and np.isnan(low) and np.isnan(high)
+    assert iqm_with_ci(one)[0] == pytest.approx(metrics.aggregate_iqm(one))

@@ -131,7 +131,7 @@ def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
     finding = (
         f"test performance of {a} > {b} on {test_wins} of {test_a.shape[1]} (train, test) "
         f"pairs, train performance on {train_wins} of {train_a.shape[1]} tracks; "
-        f"P({a} > {b}) on test = {p:.2f} [{low:.2f}, {high:.2f}]"
+        f"P({a} > {b}) on test = {p:.2f} {_interval(low, high, 2)}"
     )
     return {
         "better": a,
@@ -194,6 +194,13 @@ def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
     return summary
 
 
+def _interval(low, high, digits: int) -> str:
+    """``[low, high]``, or why there is none (NaN in a finding, null in summary.json)."""
+    if low is None or high is None or not (math.isfinite(low) and math.isfinite(high)):
+        return "(no CI: one run a task)"
+    return f"[{low:.{digits}f}, {high:.{digits}f}]"
+
+
 def _finite(value):
     """JSON-safe: NaN and infinities become null."""
     if isinstance(value, float):
@@ -207,10 +214,9 @@ def _finite(value):
 
 def report_markdown(summary: dict) -> str:
     def score(entry: dict) -> str:
-        low, high = entry["iqm_ci"]
         return (
             f"{entry['mean']:.3f} ± {entry['half_std']:.3f} | "
-            f"{entry['iqm']:.3f} [{low:.3f}, {high:.3f}]"
+            f"{entry['iqm']:.3f} {_interval(*entry['iqm_ci'], 3)}"
         )
 
     lines = [
