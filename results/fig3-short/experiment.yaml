@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 1
+seeds: 2
 modalities: null
 track_set: procedural
 compare:
@@ -67,6 +67,14 @@ runs:
   train_track: track4
   seed: 0
   dir: sim/track4/seed0
+- variant: sim
+  train_track: track1
+  seed: 1
+  dir: sim/track1/seed1
+- variant: sim
+  train_track: track2
+  seed: 1
+  dir: sim/track2/seed1
 - variant: alt
   train_track: track1
   seed: 0
