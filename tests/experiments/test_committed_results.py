@@ -1,6 +1,7 @@
 """Every committed report under results/ is what the report command makes of the committed
 records: nobody edited a table by hand, and no record changed without its report."""
 
+import json
 import shutil
 from pathlib import Path
 
@@ -10,8 +11,10 @@ from torchrl_srl.experiments.report import write_report
 
 RESULTS = Path(__file__).resolve().parents[2] / "results"
 REPORTED = sorted(p.parent for p in RESULTS.glob("*/table1.md"))
-# The report of a grid's first N seeds (``report <folder> --seeds N``), made while later seeds run.
-FIRST_SEEDS = sorted(p.parent for p in RESULTS.glob("*/seeds-*/table1.md"))
+# The report of a selection of a grid (``report <folder> --seeds N --variants A B``), made while
+# later runs go on, in the sub-folder that names it (``seeds-1``, ``variants-rl-sim``,
+# ``seeds-2-variants-rl-sim``).
+SELECTIONS = sorted(p.parent for p in RESULTS.glob("*/*/table1.md"))
 
 
 def test_there_is_a_committed_report():
@@ -28,12 +31,15 @@ def test_a_committed_report_is_what_the_report_command_regenerates(folder, tmp_p
 
 
 @pytest.mark.parametrize(
-    "report", FIRST_SEEDS, ids=[f"{p.parent.name}/{p.name}" for p in FIRST_SEEDS]
+    "report", SELECTIONS, ids=[f"{p.parent.name}/{p.name}" for p in SELECTIONS]
 )
-def test_a_committed_first_seeds_report_is_what_the_report_command_regenerates(report, tmp_path):
+def test_a_committed_selection_report_is_what_the_report_command_regenerates(report, tmp_path):
     folder = report.parent
     copy = tmp_path / folder.name
-    shutil.copytree(folder, copy, ignore=shutil.ignore_patterns("seeds-*"))
-    out = write_report(copy, int(report.name.removeprefix("seeds-")))["table"].parent
+    shutil.copytree(folder, copy, ignore=shutil.ignore_patterns(*(p.name for p in SELECTIONS)))
+    reported = json.loads((report / "summary.json").read_text())
+    seeds = reported["seeds"] if report.name.startswith("seeds-") else None
+    out = write_report(copy, seeds, reported["variants"])["table"].parent
+    assert out.name == report.name
     for name in ("table1.md", "summary.json"):
         assert (out / name).read_text() == (report / name).read_text(), name

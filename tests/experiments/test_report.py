@@ -1,4 +1,5 @@
 import json
+import re
 import shutil
 
 import pytest
@@ -184,3 +185,38 @@ def test_a_one_seed_report_gives_no_intervals_rather_than_zero_width_ones(result
     table = paths["table"].read_text()
     assert "P(alt > rl) on test = 1.00 (no CI: one run a task)" in table
     assert table.count("(no CI: one run a task)") == 1 + 2 * 2  # the finding, 2 variants x 2
+
+
+def test_variants_reports_the_variants_whose_runs_are_in_while_others_run(results_folder, capsys):
+    for track in ("track1", "track2"):  # alt's seed 1 is still running on two tracks
+        (results_folder / "alt" / track / "seed1" / "eval.jsonl").unlink()
+    with pytest.raises(ValueError, match=r"2 of 16 runs are missing"):
+        build_summary(results_folder)
+    main([str(results_folder), "--variants", "rl"])
+    out = results_folder / "variants-rl"  # not rl/, the folder of rl's runs
+    assert f"wrote {out / 'table1.md'}" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["variants"] == ["rl"] and summary["runs"] == 8 and summary["seeds"] == 2
+    assert summary["comparisons"] == []  # its compare pair (alt, rl) is not in the report
+    # The scale is that of the runs reported: rl's best episode is 1 on its tracks.
+    assert summary["scales"]["track1"] == pytest.approx({"zero": 0.05, "one": 5.1})
+    assert not (results_folder / "table1.md").exists()  # the full report is left alone
+    # With --seeds, alt's seed 0 is complete too; the folder names both selections.
+    paths = write_report(results_folder, seeds=1, variants=["rl"])
+    assert paths["table"] == results_folder / "seeds-1-variants-rl" / "table1.md"
+
+
+def test_variants_of_every_variant_is_the_whole_report_in_manifest_order(results_folder):
+    paths = write_report(results_folder, variants=["alt", "rl"])
+    assert paths["table"] == results_folder / "table1.md"
+    assert json.loads(paths["summary"].read_text())["variants"] == ["rl", "alt"]
+
+
+@pytest.mark.parametrize("variants", [["rl", "csrl"], []])
+def test_a_variant_not_in_the_folder_is_refused_naming_it(results_folder, variants):
+    with pytest.raises(
+        ValueError,
+        match=re.escape(f"variants={variants!r}: expected one or more of this folder's variants ")
+        + re.escape("['rl', 'alt']"),
+    ):
+        build_summary(results_folder, variants=variants)

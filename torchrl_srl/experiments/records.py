@@ -32,16 +32,28 @@ class RunRecords:
     evaluations: tuple[dict, ...]
 
 
-def load_results(folder: Path, seeds: int | None = None) -> tuple[DictConfig, list[RunRecords]]:
+def load_results(
+    folder: Path, seeds: int | None = None, variants: list[str] | None = None
+) -> tuple[DictConfig, list[RunRecords]]:
     """The folder's manifest and the records of every run it lists, validated; with ``seeds``,
-    only the runs of its first ``seeds`` seeds (a first full grid while later seeds run)."""
+    only the runs of its first ``seeds`` seeds (a first full grid while later seeds run); with
+    ``variants``, only those variants' runs (two variants whose grid is complete while the
+    others' is not)."""
     folder = Path(folder)
     manifest = read_manifest(folder)
     entries = manifest.runs
     if seeds is not None:
-        if int(seeds) < 1:
+        if seeds < 1:
             raise ValueError(f"seeds={seeds}: expected a count of seeds >= 1 (1 reports seed 0)")
-        entries = [entry for entry in manifest.runs if int(entry.seed) < int(seeds)]
+        entries = [entry for entry in entries if entry.seed < seeds]
+    if variants is not None:
+        unknown = [v for v in variants if v not in manifest.variants]
+        if unknown or not variants:
+            raise ValueError(
+                f"variants={list(variants)}: expected one or more of this folder's variants "
+                f"{list(manifest.variants)}"
+            )
+        entries = [entry for entry in entries if entry.variant in variants]
     runs, missing = [], []
     for entry in entries:
         run = _load_run(folder, entry)

@@ -8,7 +8,8 @@ number of both). Only the runs' small records are read (:mod:`.records`). Perfor
 paper's normalised scale (§IV, :mod:`.curves`); each variant's final scores are given as the
 paper's mean ± half a std and as rliable's IQM with stratified-bootstrap 95% CIs; the finding
 lines compare the experiment's ``compare`` pairs. The same records give byte-identical
-``table1.md`` and ``summary.json``.
+``table1.md`` and ``summary.json``. ``--seeds N`` and ``--variants A B`` report a part of the
+grid (its first seeds, some variants) into a sub-folder naming it, while the rest runs.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 
 from torchrl_srl.experiments.curves import folder_scales, run_curves
 from torchrl_srl.experiments.figures import plot_curves
+from torchrl_srl.experiments.manifest import read_manifest
 from torchrl_srl.experiments.records import RunRecords, load_results
 from torchrl_srl.experiments.statistics import (
     iqm_with_ci,
@@ -33,12 +35,15 @@ from torchrl_srl.experiments.statistics import (
 from torchrl_srl.experiments.table1 import best_per_pair, table1_markdown
 
 
-def build_summary(folder: Path, seeds: int | None = None) -> dict:
-    """Everything the report shows, as plain data (of the first ``seeds`` seeds if given)."""
-    manifest, runs = load_results(folder, seeds)
+def build_summary(
+    folder: Path, seeds: int | None = None, variants: list[str] | None = None
+) -> dict:
+    """Everything the report shows, as plain data (of the first ``seeds`` seeds and of
+    ``variants`` if given). The normalised scale is that of the runs reported."""
+    manifest, runs = load_results(folder, seeds, variants)
     scales = folder_scales(runs)
     curves = {id(run): run_curves(run, scales) for run in runs}
-    variants = list(manifest.variants)
+    variants = [v for v in manifest.variants if variants is None or v in variants]
     tracks = sorted({run.train_track for run in runs})
     by_variant: dict[str, list[RunRecords]] = {v: [] for v in variants}
     for run in runs:
@@ -268,12 +273,26 @@ def report_markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(folder: Path, seeds: int | None = None) -> dict[str, Path]:
-    """Write table1.md, <figure>.png and summary.json into ``folder`` (into ``folder/seeds-N``
-    for the report of the first ``seeds=N`` seeds); returns their paths."""
+def report_folder(folder: Path, seeds: int | None, variants: list[str] | None) -> Path:
+    """Where a report goes: ``folder`` itself for the whole grid, else a sub-folder naming the
+    selection, e.g. ``seeds-1``, ``variants-rl-sim``, ``seeds-2-variants-rl-sim`` (a variant's
+    own name is its runs' folder)."""
+    parts = [f"seeds-{seeds}"] if seeds is not None else []
+    parts += ["variants", *variants] if variants else []
+    return folder / "-".join(parts) if parts else folder
+
+
+def write_report(
+    folder: Path, seeds: int | None = None, variants: list[str] | None = None
+) -> dict[str, Path]:
+    """Write table1.md, <figure>.png and summary.json into ``folder``, or for the report of the
+    first ``seeds=N`` seeds or of some ``variants`` into a sub-folder naming them
+    (:func:`report_folder`); returns their paths."""
     folder = Path(folder)
-    summary = build_summary(folder, seeds)
-    out = folder if seeds is None else folder / f"seeds-{seeds}"
+    summary = build_summary(folder, seeds, variants)
+    # A selection of every variant is the whole grid's report.
+    chosen = None if summary["variants"] == list(read_manifest(folder).variants) else variants
+    out = report_folder(folder, seeds, chosen and summary["variants"])
     out.mkdir(exist_ok=True)
     paths = {
         "table": out / "table1.md",
@@ -299,9 +318,16 @@ def main(argv: list[str] | None = None) -> None:
         default=None,
         help="report only the first N seeds, into <folder>/seeds-N (a first grid while more run)",
     )
+    parser.add_argument(
+        "--variants",
+        nargs="+",
+        default=None,
+        help="report only these variants, into <folder>/variants-A-B (with --seeds: "
+        "<folder>/seeds-N-variants-A-B), e.g. two whose runs are in while others' run",
+    )
     args = parser.parse_args(argv)
     try:
-        paths = write_report(args.folder, args.seeds)
+        paths = write_report(args.folder, args.seeds, args.variants)
     except (ValueError, FileNotFoundError) as error:
         parser.exit(2, f"report: {error}\n")
     for path in paths.values():
