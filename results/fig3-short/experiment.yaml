@@ -75,6 +75,14 @@ runs:
   train_track: track2
   seed: 1
   dir: sim/track2/seed1
+- variant: sim
+  train_track: track3
+  seed: 1
+  dir: sim/track3/seed1
+- variant: sim
+  train_track: track4
+  seed: 1
+  dir: sim/track4/seed1
 - variant: alt
   train_track: track1
   seed: 0
