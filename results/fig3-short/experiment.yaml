@@ -99,6 +99,14 @@ runs:
   train_track: track4
   seed: 0
   dir: alt/track4/seed0
+- variant: alt
+  train_track: track1
+  seed: 1
+  dir: alt/track1/seed1
+- variant: alt
+  train_track: track2
+  seed: 1
+  dir: alt/track2/seed1
 - variant: alt_noqfix
   train_track: track1
   seed: 0
