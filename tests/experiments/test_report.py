@@ -220,3 +220,26 @@ def test_a_variant_not_in_the_folder_is_refused_naming_it(results_folder, varian
         + re.escape("['rl', 'alt']"),
     ):
         build_summary(results_folder, variants=variants)
+
+
+def test_stalled_counts_the_test_pairs_under_half_a_reward_a_step_at_the_last_evaluation(
+    results_folder,
+):
+    path = results_folder / "rl" / "track1" / "seed0" / "eval.jsonl"
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    last = max(r["env_steps"] for r in records)
+    for record in records:
+        if record["track"] == "track2":  # stalls at the end; a low first evaluation is past
+            record["mean_reward"] = 0.3 if record["env_steps"] == last else -1.0
+        elif record["env_steps"] < last:
+            record["mean_reward"] = -1.0
+    path.write_text("".join(json.dumps(r) + "\n" for r in records))
+    paths = write_report(results_folder)
+    final = json.loads(paths["summary"].read_text())["final"]
+    assert final["rl"]["test"]["stalled"] == {"below_reward": 0.5, "pairs": 1, "of": 24}
+    assert final["alt"]["test"]["stalled"]["pairs"] == 0
+    table = paths["table"].read_text()
+    assert "test pairs under 0.5 reward/step |" in table
+    assert table.splitlines()[table.splitlines().index("## Final performance") + 4].endswith(
+        "| 1 of 24 |"
+    )

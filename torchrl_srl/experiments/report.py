@@ -34,6 +34,10 @@ from torchrl_srl.experiments.statistics import (
 )
 from torchrl_srl.experiments.table1 import best_per_pair, table1_markdown
 
+# Reward per step (eq. 12) under which a run's best parameters have not learnt to drive an
+# unseen track at its last evaluation: the car stands, creeps or leaves the road.
+STALLED_REWARD = 0.5
+
 
 def build_summary(
     folder: Path, seeds: int | None = None, variants: list[str] | None = None
@@ -69,6 +73,7 @@ def build_summary(
         )
         matrices[variant] = {"train": train_matrix, "test": test_matrix}
         final[variant] = {kind: _final_scores(matrix) for kind, matrix in matrices[variant].items()}
+        final[variant]["test"]["stalled"] = _stalled(members)
         for run in members:
             pair_scores[(run.train_track, run.train_track)].setdefault(variant, []).append(
                 curves[id(run)].train[-1]
@@ -125,6 +130,20 @@ def _final_scores(matrix: np.ndarray) -> dict:
     mean, half_std = mean_half_std(matrix)
     iqm, low, high = iqm_with_ci(matrix)
     return {"mean": mean, "half_std": half_std, "iqm": iqm, "iqm_ci": [low, high]}
+
+
+def _stalled(members: list[RunRecords]) -> dict:
+    """How many (run, test track) pairs end under ``STALLED_REWARD``, of how many."""
+    last_rewards = []
+    for run in members:
+        last = max(e["env_steps"] for e in run.evaluations)
+        last_rewards += [
+            e["mean_reward"]
+            for e in run.evaluations
+            if e["env_steps"] == last and e["track"] in run.test_tracks
+        ]
+    stalled = sum(reward < STALLED_REWARD for reward in last_rewards)
+    return {"below_reward": STALLED_REWARD, "pairs": stalled, "of": len(last_rewards)}
 
 
 def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
@@ -224,6 +243,9 @@ def report_markdown(summary: dict) -> str:
             f"{entry['iqm']:.3f} {_interval(*entry['iqm_ci'], 3)}"
         )
 
+    def stalled(entry: dict) -> str:
+        return f"{entry['pairs']} of {entry['of']}"
+
     lines = [
         f"# {summary['experiment']} ({summary['budget']} budget: {summary['total_steps']} env "
         f"steps a run, {summary['seeds']} seed(s) x {len(summary['tracks'])} train tracks, "
@@ -245,10 +267,12 @@ def report_markdown(summary: dict) -> str:
         "",
         "## Final performance",
         "",
-        "| variant | train mean ± ½std | train IQM [95% CI] | test mean ± ½std | test IQM [95% CI] |",
-        "|---|---|---|---|---|",
+        "| variant | train mean ± ½std | train IQM [95% CI] | test mean ± ½std | test IQM [95% CI] "
+        f"| test pairs under {STALLED_REWARD} reward/step |",
+        "|---|---|---|---|---|---|",
         *[
-            f"| {v} | {score(summary['final'][v]['train'])} | {score(summary['final'][v]['test'])} |"
+            f"| {v} | {score(summary['final'][v]['train'])} | {score(summary['final'][v]['test'])} "
+            f"| {stalled(summary['final'][v]['test']['stalled'])} |"
             for v in summary["variants"]
         ],
     ]
