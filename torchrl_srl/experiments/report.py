@@ -47,9 +47,9 @@ def build_summary(
     manifest, runs = load_results(folder, seeds, variants)
     scales = folder_scales(runs)
     curves = {id(run): run_curves(run, scales) for run in runs}
-    variants = [v for v in manifest.variants if variants is None or v in variants]
+    reported = [v for v in manifest.variants if variants is None or v in variants]
     tracks = sorted({run.train_track for run in runs})
-    by_variant: dict[str, list[RunRecords]] = {v: [] for v in variants}
+    by_variant: dict[str, list[RunRecords]] = {v: [] for v in reported}
     for run in runs:
         by_variant[run.variant].append(run)
 
@@ -96,7 +96,7 @@ def build_summary(
             "seeds": len({run.seed for run in runs}),
             "runs": len(runs),
             "total_steps": runs[0].total_steps,
-            "variants": variants,
+            "variants": reported,
             "tracks": tracks,
             "scales": {t: {"zero": s.zero, "one": s.one} for t, s in sorted(scales.items())},
             "curves": summary_curves,
@@ -314,9 +314,8 @@ def write_report(
     (:func:`report_folder`); returns their paths."""
     folder = Path(folder)
     summary = build_summary(folder, seeds, variants)
-    # A selection of every variant is the whole grid's report.
-    chosen = None if summary["variants"] == list(read_manifest(folder).variants) else variants
-    out = report_folder(folder, seeds, chosen and summary["variants"])
+    every = summary["variants"] == list(read_manifest(folder).variants)  # the whole grid's
+    out = report_folder(folder, seeds, None if every else summary["variants"])
     out.mkdir(exist_ok=True)
     paths = {
         "table": out / "table1.md",
