@@ -132,16 +132,20 @@ def _final_scores(matrix: np.ndarray) -> dict:
     return {"mean": mean, "half_std": half_std, "iqm": iqm, "iqm_ci": [low, high]}
 
 
+def _last_evaluation(run: RunRecords) -> list[dict]:
+    """The records of a run's last evaluation, one per evaluated track."""
+    last = max(e["env_steps"] for e in run.evaluations)
+    return [e for e in run.evaluations if e["env_steps"] == last]
+
+
 def _stalled(members: list[RunRecords]) -> dict:
     """How many (run, test track) pairs end under ``STALLED_REWARD``, of how many."""
-    last_rewards = []
-    for run in members:
-        last = max(e["env_steps"] for e in run.evaluations)
-        last_rewards += [
-            e["mean_reward"]
-            for e in run.evaluations
-            if e["env_steps"] == last and e["track"] in run.test_tracks
-        ]
+    last_rewards = [
+        e["mean_reward"]
+        for run in members
+        for e in _last_evaluation(run)
+        if e["track"] in run.test_tracks
+    ]
     stalled = sum(reward < STALLED_REWARD for reward in last_rewards)
     return {"below_reward": STALLED_REWARD, "pairs": stalled, "of": len(last_rewards)}
 
@@ -192,8 +196,7 @@ def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
     for variant, members in by_variant.items():
         values: dict[tuple[str, str], list[float]] = defaultdict(list)
         for run in members:
-            last = max(e["env_steps"] for e in run.evaluations)
-            final = [e for e in run.evaluations if e["env_steps"] == last and e.get("diagnostics")]
+            final = [e for e in _last_evaluation(run) if e.get("diagnostics")]
             for index, record in enumerate(final):
                 for name, value in record["diagnostics"].items():
                     if not name.startswith("train/"):
