@@ -243,3 +243,18 @@ def test_stalled_counts_the_test_pairs_under_half_a_reward_a_step_at_the_last_ev
     assert table.splitlines()[table.splitlines().index("## Final performance") + 4].endswith(
         "| 1 of 24 |"
     )
+
+
+def test_table_i_counts_the_wins_on_the_train_tracks_apart_from_the_test_pairs(results_folder):
+    for seed in range(2):  # rl ahead on its train track1 only, alt everywhere else
+        path = results_folder / "rl" / "track1" / f"seed{seed}" / "episodes.jsonl"
+        episodes = [json.loads(line) for line in path.read_text().splitlines()]
+        episodes[-1]["mean_reward"] = 20.0 + seed
+        path.write_text("".join(json.dumps(e) + "\n" for e in episodes))
+    findings = json.loads(write_report(results_folder)["summary"].read_text())["findings"]
+    assert findings[-2:] == [
+        "Table I: best test variant per pair: alt 12 (of 12); "
+        "12 separated from the runner-up by non-overlapping 95% CIs",
+        "Table I: best train variant per track: alt 3, rl 1 (of 4); "
+        "4 separated from the runner-up by non-overlapping 95% CIs",
+    ]

@@ -103,7 +103,7 @@ def build_summary(
             "final": final,
             "table1": table,
             "comparisons": comparisons,
-            "findings": [c["finding"] for c in comparisons] + [_table_finding(table)],
+            "findings": [c["finding"] for c in comparisons] + _table_findings(table),
             "diagnostics": _diagnostics(by_variant),
         }
     )
@@ -174,16 +174,25 @@ def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
     }
 
 
-def _table_finding(table: list[dict]) -> str:
-    off_diagonal = [row for row in table if row["train_track"] != row["eval_track"]]
+def _table_findings(table: list[dict]) -> list[str]:
+    """Table I's wins per variant: on the test pairs, then on the diagonal (train tracks)."""
+    test = [row for row in table if row["train_track"] != row["eval_track"]]
+    train = [row for row in table if row["train_track"] == row["eval_track"]]
+    return [
+        _wins_line("best test variant per pair", test),
+        _wins_line("best train variant per track", train),
+    ]
+
+
+def _wins_line(what: str, rows: list[dict]) -> str:
     wins: dict[str, int] = defaultdict(int)
-    for row in off_diagonal:
+    for row in rows:
         wins[row["best"]] += 1
     counts = ", ".join(f"{v} {n}" for v, n in sorted(wins.items(), key=lambda i: (-i[1], i[0])))
-    line = f"Table I: best test variant per pair: {counts} (of {len(off_diagonal)})"
-    if any(row["intervals_overlap"] is None for row in off_diagonal):
+    line = f"Table I: {what}: {counts} (of {len(rows)})"
+    if any(row["intervals_overlap"] is None for row in rows):
         return line + "; one run a pair or one variant: no intervals to separate them"
-    separated = sum(row["intervals_overlap"] is False for row in off_diagonal)
+    separated = sum(row["intervals_overlap"] is False for row in rows)
     return line + f"; {separated} separated from the runner-up by non-overlapping 95% CIs"
 
 
