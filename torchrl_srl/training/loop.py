@@ -332,27 +332,32 @@ def make_updater(
     return updater_class(model, method, **(settings | overrides))
 
 
-def _make_agent(cfg: DictConfig, env, modalities, coefs):
-    """``cfg.method``'s model, updater and exploration policy, and the model -> evaluation
-    policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
-    actor_critic = issubclass(METHODS.get(cfg.method).updater, SACUpdater)
-    if actor_critic:
+def build_model(cfg: DictConfig, action_spec, modalities):
+    """A run's model as initialised (``cfg.method``'s kind, on ``cfg.device``), and the model ->
+    evaluation policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
+    if issubclass(METHODS.get(cfg.method).updater, SACUpdater):
         model = make_sac_model(
             modalities,
-            env.action_spec,
+            action_spec,
             embedding_dim=cfg.model.embedding_dim,
             hidden=tuple(cfg.sac.hidden),
             reconstruct=[m for m in PAPER_RECONSTRUCTED if m in modalities],
         ).to(cfg.device)
-    else:
-        model = make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device)
+        # Collection samples the actor's TanhNormal; evaluation takes its mean action.
+        return model, operator.attrgetter("greedy_policy")
+    return make_srl_model(modalities, embedding_dim=cfg.model.embedding_dim).to(cfg.device), None
+
+
+def _make_agent(cfg: DictConfig, env, modalities, coefs):
+    """``cfg.method``'s model, updater and exploration policy, and the model -> evaluation
+    policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
+    model, eval_policy = build_model(cfg, env.action_spec, modalities)
     if cfg.init.model:
         _load_initial_model(cfg, model)
         log.info("initialised the model from %s", cfg.init.model)
     updater = make_updater(cfg, model, cfg.method, coefs)
-    if actor_critic:
-        # Collection samples the actor's TanhNormal; evaluation takes its mean action.
-        return model, updater, model.policy, operator.attrgetter("greedy_policy")
+    if eval_policy is not None:
+        return model, updater, model.policy, eval_policy
     explore = make_exploration_policy(model.q_network, env.action_spec, cfg.rl.epsilon)
     return model, updater, explore, None
 
