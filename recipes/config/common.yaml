@@ -76,6 +76,7 @@ buffer:
   batch_size: 16         # appendix: k = 16
   sample_reuse: 16       # appendix: K = 16 (each experience sampled 16 times in expectation)
   min_size: 256          # ours: no update before this many transitions are stored
+  random_shift: 0        # ours: DrQ's shift of replayed pixels by up to N px; 0 (paper): none
 
 eval:
   interval_steps: 10000  # Fig. 3: every 10^4 env steps ...

@@ -163,3 +163,12 @@ def test_a_launch_of_some_variants_adds_to_the_folders_manifest_instead_of_repla
         "alt/track1/seed0",
         "alt/track1/seed1",
     ]
+
+
+def test_augment_shifts_its_own_runs_pixels_and_shares_fig3s_rl_and_alt(tmp_path):
+    fig3 = {r.run_id for r in _grid("fig3", tmp_path)}
+    runs = _grid("augment", tmp_path)
+    own = [r for r in runs if r.variant in ("rl_shift", "alt_shift")]
+    assert len(own) == 2 * 4 * 2 and all("buffer.random_shift=4" in r.overrides for r in own)
+    assert {r.recipe for r in own} == {"rl_torcs", "alt_torcs"}
+    assert all(r.run_id in fig3 for r in runs if r.variant in ("rl", "alt"))

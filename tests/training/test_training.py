@@ -6,6 +6,7 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from tests.training.spies import record_evaluations, record_rendered_frames, record_updaters
+from torchrl_srl.training import loop
 from torchrl_srl.training.loop import train
 
 VECTOR_ONLY = "env.modalities=[track,car]"
@@ -96,6 +97,29 @@ def test_update_count_follows_reuse_times_new_data_over_batch_size(smoke_config,
     result = train(cfg, run_dir=tmp_path)
     # Updates start once min_size transitions are stored: K * (N - min_size) / k of them.
     assert result["num_updates"] == 4 * (cfg.total_steps - 40) // cfg.buffer.batch_size
+
+
+@pytest.mark.parametrize("shift", [0, 3])
+def test_random_shift_shifts_every_update_batch_and_nothing_else(
+    shift, smoke_config, tmp_path, monkeypatch
+):
+    shifted = []  # the leading shape of each batch of frames shifted
+
+    class Recorded(loop.RandomShift):
+        def _apply_transform(self, images):
+            shifted.append(images.shape[:-3])
+            return super()._apply_transform(images)
+
+    monkeypatch.setattr(loop, "RandomShift", Recorded)
+    cfg = smoke_config("rl_torcs", "buffer.sample_reuse=2", f"buffer.random_shift={shift}")
+    result = train(cfg, run_dir=tmp_path)
+    assert result["num_updates"] > 0
+    if not shift:  # the paper's setting: no transform at all
+        assert shifted == []
+        return
+    # The pixels and the next pixels of each update's batch; the diagnostics' sample of stored
+    # frames is not among them.
+    assert shifted == [(cfg.buffer.batch_size,)] * (2 * result["num_updates"])
 
 
 @pytest.mark.parametrize(

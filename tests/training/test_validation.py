@@ -18,10 +18,18 @@ from torchrl_srl.training.validation import validate_config
         ("optim.betas=[0.9]", "optim.betas=[0.9]: expected two numbers in [0, 1)"),
         ("checkpoint.interval_minutes=0", "checkpoint.interval_minutes=0: expected a positive"),
         ("rl.epsilon=-0.1", "rl.epsilon=-0.1: expected a number in [0, 1]"),
+        ("buffer.random_shift=-1", "buffer.random_shift=-1: expected an int in [0, 32)"),
+        ("buffer.random_shift=32", "buffer.random_shift=32: expected an int in [0, 32)"),
+        ("buffer.random_shift=1.5", "buffer.random_shift=1.5: expected an int in [0, 32)"),
+        (
+            "buffer.random_shift=4 env.modalities=[track,car]",
+            "buffer.random_shift=4 shifts the camera's pixels, but env.modalities=['track', "
+            "'car'] has no 'pixels'",
+        ),
     ],
 )
 def test_a_bad_value_is_one_error_naming_key_value_and_expectation(override, message):
-    cfg = load_config("alt_torcs", "budget=smoke", override)
+    cfg = load_config("alt_torcs", "budget=smoke", *override.split())
     with pytest.raises(ValueError) as error:
         validate_config(cfg)
     assert message in str(error.value)

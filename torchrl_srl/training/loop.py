@@ -32,6 +32,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from torchrl_srl.diagnostics import replay_sample
+from torchrl_srl.envs.augmentation import RandomShift
 from torchrl_srl.envs.rules import TerminationRules
 from torchrl_srl.methods.base import BaseUpdater
 from torchrl_srl.methods.registry import METHODS
@@ -85,6 +86,14 @@ def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
     )
 
 
+def replay_transform(cfg: DictConfig) -> RandomShift | None:
+    """What the updates' replay batches go through: DrQ's random shift of the pixels by up to
+    ``buffer.random_shift`` pixels, or nothing (0, the paper's setting)."""
+    # Run directories saved before buffer.random_shift existed shift nothing.
+    pad = cfg.buffer.get("random_shift", 0)
+    return RandomShift(pad) if pad else None
+
+
 def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
     """Mean reward and length of each complete episode in a collected chunk.
 
@@ -136,7 +145,8 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
     model, updater, explore, eval_policy = _make_agent(cfg, env, modalities, coefs)
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(
-        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device)
+        storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device),
+        transform=replay_transform(cfg),
     )
     evaluator = Evaluator(
         model,

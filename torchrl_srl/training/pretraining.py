@@ -31,7 +31,7 @@ from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients
-from torchrl_srl.training.loop import make_updater, train
+from torchrl_srl.training.loop import make_updater, replay_transform, train
 from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
 from torchrl_srl.training.validation import validate_config
 
@@ -98,7 +98,7 @@ def collect_dataset(
         collected = train(_stage(collect, collect_dir), run_dir=collect_dir)
         if collected["stopped_by"]:
             return None, collected
-    dataset = _load_dataset(collect_dir, collect.buffer.capacity)
+    dataset = _load_dataset(collect_dir, collect.buffer.capacity, replay_transform(cfg))
     log.info("pre-training dataset: %d transitions from %s", len(dataset), cfg.pretrain.track)
     return dataset, None
 
@@ -137,8 +137,8 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
     os.replace(partial, pretrain_dir / "model.pt")
 
 
-def _load_dataset(collect_dir: Path, capacity: int) -> TensorDictReplayBuffer:
+def _load_dataset(collect_dir: Path, capacity: int, transform) -> TensorDictReplayBuffer:
     latest = (collect_dir / "checkpoints" / "latest").read_text().strip()
-    dataset = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity))
+    dataset = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), transform=transform)
     dataset.loads(collect_dir / "checkpoints" / latest / "replay_buffer")
     return dataset

@@ -9,6 +9,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_srl.envs.constants import IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.methods.registry import METHODS
 
 
@@ -42,6 +43,18 @@ def validate_config(cfg: DictConfig) -> None:
         _is_int(cfg.collector.init_random_steps) and cfg.collector.init_random_steps >= 0,
         "a non-negative int",
     )
+    shift = cfg.buffer.get("random_shift", 0)
+    _expect(
+        cfg,
+        "buffer.random_shift",
+        _is_int(shift) and 0 <= shift < IMAGE_SIZE // 2,
+        f"an int in [0, {IMAGE_SIZE // 2}) (pixels of a {IMAGE_SIZE}x{IMAGE_SIZE} image)",
+    )
+    if shift and PIXELS_KEY not in cfg.env.modalities:
+        raise ValueError(
+            f"buffer.random_shift={shift} shifts the camera's pixels, but env.modalities="
+            f"{list(cfg.env.modalities)} has no {PIXELS_KEY!r}: set buffer.random_shift=0"
+        )
     for key in (
         "buffer.sample_reuse",
         "rl.reward_scale",
