@@ -80,3 +80,11 @@ def test_a_committed_pixel_run_drives_its_test_track_as_recorded():
     (expected,) = [r for r in recorded if r["env_steps"] == last and r["track"] == "track4"]
     assert expected["mean_reward"] > 15
     assert evaluate_run(run, ["track4"], steps=500)["track4"] > 10
+
+
+@pytest.mark.torcs
+def test_a_committed_torcs_run_drives_its_test_track_in_real_torcs():
+    # alt trained on g-track-1, seed 0 (no camera): 22.0 reward/step on e-track-4 at its last
+    # evaluation; its first training episodes, random actions, averaged 0.3-0.5.
+    run = COMMITTED.parent / "fig3-torcs-40k" / "alt" / "g-track-1" / "seed0"
+    assert evaluate_run(run, ["e-track-4"], steps=300)["e-track-4"] > 10
