@@ -1,6 +1,9 @@
 """Exporting a results folder keeps what the report and a re-evaluation need, nothing more."""
 
+import json
+
 import torch
+from omegaconf import OmegaConf
 
 from tests.experiments.conftest import CONFIG_DIR
 from tests.training.conftest import load_config
@@ -36,8 +39,16 @@ def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_r
     assert exported == ["rl/track1/seed0"] and pending == ["rl/track2/seed0"]
     copied = dest / "rl" / "track1" / "seed0"
     assert sorted(p.name for p in copied.iterdir()) == sorted([*RECORDS, BEST_PARAMETERS])
-    for name in RECORDS:
-        assert (copied / name).read_bytes() == (done / name).read_bytes()
+    # The records as written, except where they named the run's directory on this machine.
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        records = [json.loads(line) for line in (done / name).read_text().splitlines()]
+        assert {r["run"] for r in records} == {str(done)}
+        relocated = [json.loads(line) for line in (copied / name).read_text().splitlines()]
+        assert relocated == [r | {"run": "rl/track1/seed0"} for r in records]
+    config = OmegaConf.load(copied / "config.yaml")
+    assert config.run_dir is None
+    assert config == OmegaConf.merge(OmegaConf.load(done / "config.yaml"), {"run_dir": None})
+    assert str(root) not in "".join((copied / name).read_text() for name in RECORDS)
     best = torch.load(copied / BEST_PARAMETERS, weights_only=False)
     latest = done / "checkpoints" / (done / "checkpoints" / "latest").read_text().strip()
     saved = torch.load(latest / "state.pt", weights_only=False)["best"]

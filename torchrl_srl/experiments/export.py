@@ -4,7 +4,10 @@
 
 For every complete run (``model.pt`` exists) it copies ``config.yaml``, ``episodes.jsonl`` and
 ``eval.jsonl`` and writes ``best_parameters.pt``: the best-so-far parameters the last evaluation
-ran (from the last checkpoint), so that anyone can evaluate them on other tracks. The folder's
+ran (from the last checkpoint), so that anyone can evaluate them on other tracks
+(:mod:`~torchrl_srl.experiments.evaluate`). Where the records name the run's directory on the
+machine it ran on, the copy names the run by its place in the folder (``"run":
+"alt/track1/seed0"``) and its config's ``run_dir`` is null (a re-run picks its own). The folder's
 manifest (``experiment.yaml``) comes along, so the copy is what
 :mod:`~torchrl_srl.experiments.report` reads. Checkpoints, replay buffers and TensorBoard files
 stay behind. Runs already exported are skipped; runs not complete yet are listed and left out, so
@@ -14,6 +17,8 @@ exporting after each finished run accumulates a campaign.
 from __future__ import annotations
 
 import argparse
+import json
+import re
 import shutil
 from pathlib import Path
 
@@ -27,18 +32,36 @@ RECORDS = ("config.yaml", "episodes.jsonl", "eval.jsonl")
 BEST_PARAMETERS = EXPORTED_MARK
 
 
-def export_run(run_dir: Path, dest: Path) -> None:
-    """``run_dir``'s records and best parameters into ``dest`` (written last: it marks the copy)."""
+def export_run(run_dir: Path, dest: Path, name: str | None = None) -> None:
+    """``run_dir``'s records and best parameters into ``dest`` (written last: it marks the
+    copy); the records name the run ``name`` (default: ``dest``'s folder name)."""
     latest = Checkpointer(run_dir, {}).latest()
     if latest is None:
         raise FileNotFoundError(f"{run_dir} has no checkpoint to take the best parameters from")
     dest.mkdir(parents=True, exist_ok=True)
-    for name in RECORDS:
-        shutil.copy2(run_dir / name, dest / name)
+    for record in RECORDS:
+        shutil.copy2(run_dir / record, dest / record)
+    relocate_records(dest, name or dest.name)
     best = torch.load(latest / "state.pt", map_location="cpu", weights_only=False)["best"]
     partial = dest / f"{BEST_PARAMETERS}.partial"
     torch.save({"best_mean_reward": best["best_mean_reward"], "state": best["state"]}, partial)
     partial.replace(dest / BEST_PARAMETERS)
+
+
+def relocate_records(dest: Path, name: str) -> None:
+    """In place: each JSON-lines record's ``"run"`` becomes ``name`` and ``config.yaml``'s
+    ``run_dir`` null; every other byte stays (records are written by ``json.dumps``, which
+    reads back what it wrote)."""
+    for record in RECORDS:
+        path = dest / record
+        if record.endswith(".jsonl"):
+            lines = [json.loads(line) for line in path.read_text().splitlines()]
+            text = "".join(
+                json.dumps(line | {"run": name} if "run" in line else line) + "\n" for line in lines
+            )
+        else:
+            text = re.sub(r"^run_dir: .*$", "run_dir: null", path.read_text(), flags=re.M)
+        path.write_text(text)
 
 
 def export_folder(folder: Path, dest: Path) -> tuple[list[str], list[str]]:
@@ -53,7 +76,7 @@ def export_folder(folder: Path, dest: Path) -> tuple[list[str], list[str]]:
         if not (source / "model.pt").exists():
             pending.append(run.dir)
             continue
-        export_run(source, target)
+        export_run(source, target, run.dir)
         exported.append(run.dir)
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(folder / MANIFEST, dest / MANIFEST)

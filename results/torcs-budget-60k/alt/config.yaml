@@ -2,7 +2,7 @@ method: alt
 seed: 0
 device: cpu
 threads: 1
-run_dir: /tmp/lead_runs/torcs_alt_60k
+run_dir: null
 resume: null
 env:
   modalities:

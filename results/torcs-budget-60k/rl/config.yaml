@@ -2,7 +2,7 @@ method: rl
 seed: 0
 device: cpu
 threads: 1
-run_dir: /tmp/lead_runs/torcs_rl_60k
+run_dir: null
 resume: null
 env:
   modalities:

@@ -4,7 +4,7 @@ device: cpu
 threads: 1
 compile: false
 precision: fp32
-run_dir: /work/scratch/standin/fig3-short/alt_noqfix/track4/seed0
+run_dir: null
 resume: null
 env:
   modalities:

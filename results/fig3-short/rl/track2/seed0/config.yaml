@@ -3,7 +3,7 @@ seed: 0
 device: cpu
 threads: 1
 compile: false
-run_dir: /work/scratch/standin/fig3-short/rl/track2/seed0
+run_dir: null
 resume: null
 env:
   modalities:

@@ -3,7 +3,7 @@ seed: 0
 device: cpu
 threads: 1
 compile: false
-run_dir: /tmp/lead_campaign/fig3-torcs-40k/alt_noqfix/g-track-1/seed0
+run_dir: null
 resume: null
 env:
   modalities:

@@ -3,7 +3,7 @@ seed: 1
 device: cpu
 threads: 1
 compile: false
-run_dir: /work/scratch/torcs/fig3-torcs-40k/rl/e-track-3/seed1
+run_dir: null
 resume: null
 env:
   modalities:
