@@ -1,6 +1,7 @@
 """recipes/sac_torcs.py: SAC plus the SRL terms through the shared protocol."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from torchrl_srl.diagnostics.saved import evaluate_run
 from torchrl_srl.training.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -42,6 +44,9 @@ def test_plain_sac_runs_the_protocol_and_its_checkpoint_resumes(smoke_config, tm
     )
     assert resumed["env_steps"] == result["env_steps"]
     assert resumed["num_updates"] == result["num_updates"]
+    # Its saved parameters drive a track again through the actor's mean action.
+    rewards = evaluate_run(tmp_path, ["track3"], steps=20)
+    assert list(rewards) == ["track3"] and math.isfinite(rewards["track3"])
 
 
 @pytest.mark.parametrize(
