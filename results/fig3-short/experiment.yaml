@@ -107,6 +107,14 @@ runs:
   train_track: track2
   seed: 1
   dir: alt/track2/seed1
+- variant: alt
+  train_track: track3
+  seed: 1
+  dir: alt/track3/seed1
+- variant: alt
+  train_track: track4
+  seed: 1
+  dir: alt/track4/seed1
 - variant: alt_noqfix
   train_track: track1
   seed: 0
@@ -123,3 +131,11 @@ runs:
   train_track: track4
   seed: 0
   dir: alt_noqfix/track4/seed0
+- variant: alt_noqfix
+  train_track: track1
+  seed: 1
+  dir: alt_noqfix/track1/seed1
+- variant: alt_noqfix
+  train_track: track2
+  seed: 1
+  dir: alt_noqfix/track2/seed1
