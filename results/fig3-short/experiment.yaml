@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 2
+seeds: 3
 modalities: null
 track_set: procedural
 compare:
@@ -51,6 +51,14 @@ runs:
   train_track: track4
   seed: 1
   dir: rl/track4/seed1
+- variant: rl
+  train_track: track1
+  seed: 2
+  dir: rl/track1/seed2
+- variant: rl
+  train_track: track2
+  seed: 2
+  dir: rl/track2/seed2
 - variant: sim
   train_track: track1
   seed: 0
