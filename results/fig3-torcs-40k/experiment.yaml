@@ -11,6 +11,8 @@ compare:
   - rl
 - - alt
   - rl
+- - alt_noqfix
+  - rl
 - - alt
   - sim
 - - alt

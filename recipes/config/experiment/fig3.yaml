@@ -10,4 +10,4 @@ variants:
   alt: {recipe: alt_torcs}
   alt_noqfix: {recipe: alt_torcs, overrides: [srl.qfix_coef=0]}  # §V "alt without Q-fix"
 # Pairs the report's finding lines compare: [better?, baseline]
-compare: [[sim, rl], [alt, rl], [alt, sim], [alt, alt_noqfix]]
+compare: [[sim, rl], [alt, rl], [alt_noqfix, rl], [alt, sim], [alt, alt_noqfix]]
