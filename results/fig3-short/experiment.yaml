@@ -9,6 +9,8 @@ compare:
   - rl
 - - alt
   - rl
+- - alt_noqfix
+  - rl
 - - alt
   - sim
 - - alt
@@ -59,6 +61,14 @@ runs:
   train_track: track2
   seed: 2
   dir: rl/track2/seed2
+- variant: rl
+  train_track: track3
+  seed: 2
+  dir: rl/track3/seed2
+- variant: rl
+  train_track: track4
+  seed: 2
+  dir: rl/track4/seed2
 - variant: sim
   train_track: track1
   seed: 0
@@ -147,3 +157,11 @@ runs:
   train_track: track2
   seed: 1
   dir: alt_noqfix/track2/seed1
+- variant: alt_noqfix
+  train_track: track3
+  seed: 1
+  dir: alt_noqfix/track3/seed1
+- variant: alt_noqfix
+  train_track: track4
+  seed: 1
+  dir: alt_noqfix/track4/seed1
