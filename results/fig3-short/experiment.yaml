@@ -101,6 +101,14 @@ runs:
   train_track: track4
   seed: 1
   dir: sim/track4/seed1
+- variant: sim
+  train_track: track1
+  seed: 2
+  dir: sim/track1/seed2
+- variant: sim
+  train_track: track2
+  seed: 2
+  dir: sim/track2/seed2
 - variant: alt
   train_track: track1
   seed: 0
