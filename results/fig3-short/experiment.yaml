@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: short
-seeds: 3
+seeds: 4
 modalities: null
 track_set: procedural
 compare:
@@ -69,6 +69,14 @@ runs:
   train_track: track4
   seed: 2
   dir: rl/track4/seed2
+- variant: rl
+  train_track: track1
+  seed: 3
+  dir: rl/track1/seed3
+- variant: rl
+  train_track: track2
+  seed: 3
+  dir: rl/track2/seed3
 - variant: sim
   train_track: track1
   seed: 0
