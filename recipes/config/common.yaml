@@ -44,11 +44,19 @@ srl:
   # c_i of eq. (9)/(10): "auto" calibrates them at the first update so the gradient 2-norms
   # w.r.t. the embedding are of the same order (§III-A); or give a mapping term -> value.
   coefs: auto
+  # Set by a grid launch: the shared c_i table's name and sha256 (experiments/coefs.py).
+  coefs_table: null
   srl_coef: 0.5          # c_SRL, §V: 0.5 for both sim and alt
   # c_Qfix of eq. (10): "auto" makes its embedding-gradient norm similar to the RL term's (§V);
   # 0 is the paper's "alt without Q-fix".
   qfix_coef: auto
-  alt_phase_updates: 256 # ours: most updates per alt phase (bounds the pre-drawn experiences)
+  # eq. (11) reads Q(s(o), a) of the pre-determined experiences, which can mean every action's
+  # value or only the taken action's: all (ours: the policy is the ordering of all of them, so
+  # all are held in place) | taken.
+  qfix_actions: all
+  # ours: most updates per alt phase (bounds the pre-drawn experiences). "auto" c_Qfix is
+  # measured on the Q drift of one phase of this length (§V: Q-fix counters a phase's drift).
+  alt_phase_updates: 256
 
 collector:
   # ours (the paper is silent; Nature DQN does the same with a uniform policy): random actions

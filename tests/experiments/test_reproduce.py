@@ -9,6 +9,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
+
+from tests.experiments.conftest import CONFIG_DIR
+from torchrl_srl.experiments.coefs import load_coefs_table, table_sha256
 
 REPO = Path(__file__).resolve().parents[2]
 # A budget this test adds to the config search path: the whole pipeline in a few seconds.
@@ -72,13 +76,33 @@ def test_the_cluster_launcher_runs_the_same_jobs_with_submitits_local_executor(t
         "variants=[sim]",
         "train_tracks=[track1]",
         "seeds=1",
+        "modalities=[track,car]",
         "hydra/launcher=submitit_local",
         "hydra.launcher.timeout_min=10",
     )
     assert launched.returncode == 0, launched.stderr[-3000:]
-    run = tmp_path / "results" / "fig3-tiny" / "sim" / "track1" / "seed0"
+    folder = tmp_path / "results" / "fig3-tiny"
+    run = folder / "sim" / "track1" / "seed0"
     assert (run / "model.pt").exists()
-    assert "coefs" in (run / "config.yaml").read_text()
+    # The run and the folder record the setting's c_i table: its name and hash.
+    table = load_coefs_table(CONFIG_DIR, "procedural_track_car")
+    recorded = OmegaConf.load(run / "config.yaml").srl
+    expected = {"name": "procedural_track_car", "sha256": table_sha256(table)}
+    assert OmegaConf.to_container(recorded.coefs_table) == expected
+    assert dict(recorded.coefs) == dict(table.coefs)
+    manifest = OmegaConf.load(folder / "experiment.yaml")
+    assert OmegaConf.to_container(manifest.coefs_table) == expected
+
+
+def test_a_setting_without_its_c_i_table_stops_in_one_line_before_writing_anything(tmp_path):
+    launched = _reproduce(
+        tmp_path, "experiment=fig3", "track_set=torcs", "modalities=[pixels,track,car]"
+    )
+    assert launched.returncode != 0
+    assert "no c_i table" in launched.stderr
+    assert "calibrate --tracks torcs --modalities pixels,track,car" in launched.stderr
+    # Hydra has made its launch log directory; no grid folder, no run
+    assert not (tmp_path / "results" / "fig3-torcs-tiny").exists()
 
 
 def test_an_unknown_experiment_lists_the_known_ones(tmp_path):

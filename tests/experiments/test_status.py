@@ -35,7 +35,7 @@ def test_a_run_killed_before_its_first_checkpoint_restarts_without_its_partial_r
 
 
 def test_the_shared_table_replaces_auto_only_for_the_terms_a_run_has():
-    table = load_coefs_table(CONFIG_DIR, "procedural")
+    table = load_coefs_table(CONFIG_DIR, "procedural_pixels_track_car")
     cfg = OmegaConf.create(
         {
             "method": "alt",

@@ -82,3 +82,29 @@ def test_an_init_model_that_does_not_fit_is_named(recipe, override, named, smoke
     cfg = smoke_config(recipe, VECTOR_ONLY, f"init.model={path}", override)
     with pytest.raises(ValueError, match=rf"init.model='{path}': {named}"):
         train(cfg, run_dir=tmp_path / "run")
+
+
+@pytest.mark.parametrize(("qfix_actions", "taken_only"), [("all", False), ("taken", True)])
+def test_srl_qfix_actions_chooses_which_action_values_qfix_holds(
+    qfix_actions, taken_only, smoke_config
+):
+    cfg = smoke_config("alt_torcs", VECTOR_ONLY, f"srl.qfix_actions={qfix_actions}")
+    updater = make_updater(cfg, make_srl_model(("track", "car")), "alt", None)
+    assert updater.qfix.taken_action_only is taken_only
+
+
+def test_auto_qfix_coef_is_measured_on_the_drift_of_a_whole_srl_phase(
+    smoke_config, tmp_path, monkeypatch
+):
+    from torchrl_srl.training import loop
+
+    measured = []
+
+    def spy(updater, experiences, batch_size):
+        measured.append(experiences.shape[0] // batch_size)
+        return 0.5, 1.0, 2.0
+
+    monkeypatch.setattr(loop, "calibrate_qfix_coef", spy)
+    cfg = smoke_config("alt_torcs", VECTOR_ONLY, "srl.alt_phase_updates=100")
+    train(cfg, run_dir=tmp_path)
+    assert measured == [100]  # one phase of srl.alt_phase_updates updates, once

@@ -18,6 +18,7 @@ from torchrl_srl.training.validation import validate_config
         ("optim.betas=[0.9]", "optim.betas=[0.9]: expected two numbers in [0, 1)"),
         ("checkpoint.interval_minutes=0", "checkpoint.interval_minutes=0: expected a positive"),
         ("rl.epsilon=-0.1", "rl.epsilon=-0.1: expected a number in [0, 1]"),
+        ("srl.qfix_actions=some", "srl.qfix_actions='some': expected one of ['all', 'taken']"),
         ("buffer.random_shift=-1", "buffer.random_shift=-1: expected an int in [0, 32)"),
         ("buffer.random_shift=32", "buffer.random_shift=32: expected an int in [0, 32)"),
         ("buffer.random_shift=1.5", "buffer.random_shift=1.5: expected an int in [0, 32)"),

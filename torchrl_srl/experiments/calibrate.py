@@ -1,14 +1,17 @@
 """Choose the c_i once for every run of a grid (§IV) and write them as a committed table.
 
-    python -m torchrl_srl.experiments.calibrate                     # recipes/config/coefs/procedural.yaml
-    python -m torchrl_srl.experiments.calibrate --name torcs tracks=torcs
+    python -m torchrl_srl.experiments.calibrate        # coefs/procedural_pixels_track_car.yaml
+    python -m torchrl_srl.experiments.calibrate --tracks torcs --modalities track,car
 
-For each train track of :data:`~torchrl_srl.experiments.grid.TRACK_POOL` (and each seed) it runs
-the ``alt`` recipe up to its first update, where the run calibrates by the paper's rule
+A table belongs to a setting, a track set and a sensor set (its name:
+:func:`~torchrl_srl.experiments.coefs.table_name`): the gradient norms the rule balances depend
+on both. For each train track of the track set's pool (and each seed) it runs the ``alt``
+recipe up to its first update, where the run calibrates by the paper's rule
 (``srl.coefs=auto``: each SRL term's embedding-gradient 2-norm equal to the RL term's, §III-A;
-``srl.qfix_coef=auto``: Q-fix's equal to the RL term's, §V), and reads the chosen values from
-its checkpoint. The table holds their geometric mean over those runs: the same early-learning
-measurement a single run makes, taken once for the whole grid.
+``srl.qfix_coef=auto``: Q-fix's equal to the RL term's after the drift of one SRL phase of
+``srl.alt_phase_updates`` updates, §V), and reads the chosen values from its checkpoint. The
+table holds their geometric mean over those runs: the same early-learning measurement a single
+run makes, taken once for the whole grid.
 """
 
 from __future__ import annotations
@@ -23,23 +26,30 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from torchrl_srl.experiments.grid import TRACK_POOL
+from torchrl_srl.envs.constants import OBSERVATION_KEYS
+from torchrl_srl.experiments.coefs import table_name
+from torchrl_srl.experiments.grid import DEFAULT_TRACKS, track_pool
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.loop import train
 
 DEFAULT_CONFIG_DIR = Path("recipes/config")
 
 
-def calibrated_values(config_dir: Path, overrides: list[str], seeds: int) -> dict[str, float]:
-    """c_i per term and ``qfix_coef``: geometric means over the train tracks and seeds."""
+def calibrated_values(
+    config_dir: Path, overrides: list[str], seeds: int, tracks: str = DEFAULT_TRACKS
+) -> dict[str, float]:
+    """c_i per term and ``qfix_coef``: geometric means over the train tracks of the track set
+    ``tracks`` and the seeds."""
     logs: dict[str, list[float]] = {}
+    pool = track_pool(config_dir, tracks)
     with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base="1.3"):
         for seed in range(seeds):
-            for track in TRACK_POOL:
-                tests = ",".join(t for t in TRACK_POOL if t != track)
+            for track in pool:
+                tests = ",".join(t for t in pool if t != track)
                 cfg = compose(
                     config_name="alt_torcs",
                     overrides=[
+                        f"tracks={tracks}",
                         f"env.train_track={track}",
                         f"env.test_tracks=[{tests}]",
                         f"seed={seed}",
@@ -59,7 +69,8 @@ def _first_update_calibration(cfg) -> dict[str, float]:
         {
             "srl": {"coefs": "auto", "qfix_coef": "auto"},
             "total_steps": first_update,
-            "eval": {"interval_steps": first_update, "steps": 1},
+            # One step on each test track: the checkpoint needs an evaluation, nothing reads it.
+            "eval": {"interval_steps": first_update, "steps": 1, "diagnostics_samples": 0},
             "checkpoint": {"interval_steps": first_update, "include_replay_buffer": False},
             "logger": {"progress_bar": False},
         },
@@ -93,16 +104,34 @@ def write_table(path: Path, values: dict[str, float], command: str) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config-dir", type=Path, default=DEFAULT_CONFIG_DIR)
-    parser.add_argument("--name", default="procedural", help="table name: coefs/<name>.yaml")
+    parser.add_argument("--tracks", default=DEFAULT_TRACKS, help="track set: tracks/<name>.yaml")
+    parser.add_argument(
+        "--modalities",
+        default=None,
+        help="comma-separated sensors, e.g. track,car (default: the recipes' three)",
+    )
+    parser.add_argument(
+        "--name", default=None, help="table name: coefs/<name>.yaml (default: the setting's)"
+    )
     parser.add_argument("--seeds", type=int, default=1, help="seeds per train track")
-    parser.add_argument("overrides", nargs="*", help="recipe overrides, e.g. tracks=torcs")
+    parser.add_argument("overrides", nargs="*", help="further recipe overrides")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds must be >= 1, got {args.seeds}")
-    values = calibrated_values(args.config_dir, args.overrides, args.seeds)
-    path = args.config_dir / "coefs" / f"{args.name}.yaml"
+    modalities = None if args.modalities is None else args.modalities.split(",")
+    unknown = [m for m in modalities or () if m not in OBSERVATION_KEYS]
+    if unknown or modalities == []:
+        parser.error(f"--modalities={args.modalities}: expected some of {list(OBSERVATION_KEYS)}")
+    name = args.name or table_name(args.tracks, modalities)
+    overrides = list(args.overrides)
+    if modalities is not None:
+        overrides.insert(0, f"env.modalities=[{','.join(modalities)}]")
+    values = calibrated_values(args.config_dir, overrides, args.seeds, args.tracks)
+    path = args.config_dir / "coefs" / f"{name}.yaml"
     command = " ".join(
-        ["python -m torchrl_srl.experiments.calibrate", f"--name {args.name}"]
+        ["python -m torchrl_srl.experiments.calibrate", f"--tracks {args.tracks}"]
+        + ([f"--modalities {args.modalities}"] if modalities is not None else [])
+        + ([f"--name {args.name}"] if args.name else [])
         + ([f"--seeds {args.seeds}"] if args.seeds != 1 else [])
         + args.overrides
     )

@@ -24,7 +24,14 @@ from hydra.types import HydraContext
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig, OmegaConf
 
-from torchrl_srl.experiments.coefs import load_coefs_table, with_shared_coefs
+from torchrl_srl.experiments.coefs import (
+    SETTING,
+    load_coefs_table,
+    setting_table,
+    table_name,
+    table_record,
+    with_shared_coefs,
+)
 from torchrl_srl.experiments.grid import (
     DATASET_ID,
     PRETRAIN_RECIPE,
@@ -60,6 +67,22 @@ def grid_of(cfg: DictConfig, config_dir: Path) -> tuple[Path, str, list[RunSpec]
 
 def _modalities(cfg: DictConfig) -> list[str] | None:
     return None if cfg.modalities is None else list(cfg.modalities)
+
+
+def shared_table(cfg: DictConfig, config_dir: Path) -> tuple[str, DictConfig] | None:
+    """(name, values) of the c_i table the experiment's runs share: the table of the launch's
+    track set and sensors (``coefs: setting``), or None (``coefs: null``: each run calibrates
+    its own)."""
+    choice = cfg.experiment.get("coefs")
+    if choice is None:
+        return None
+    if choice != SETTING:
+        raise ValueError(
+            f"experiment {cfg.experiment.name!r} has coefs={choice!r}: expected "
+            f"{SETTING!r} (the table of the launch's track_set and modalities) or null"
+        )
+    name = setting_table(config_dir, cfg.track_set, _modalities(cfg))
+    return name, load_coefs_table(config_dir, name)
 
 
 #: What a job returns when ``stop_by`` leaves it too little time to start.
@@ -108,6 +131,7 @@ def too_late_to_start(cfg: DictConfig, now: datetime.datetime | None = None) -> 
 def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -> None:
     """Launch every run of the grid that is not complete; raises naming the runs that failed."""
     deadline(cfg)  # a bad stop_by or run_minutes fails before anything is written
+    table = shared_table(cfg, config_dir)  # as does a setting without its c_i table
     root, budget, runs = grid_of(cfg, config_dir)
     folder = root / folder_name(cfg.experiment.name, budget, cfg.track_set)
     write_manifest(
@@ -119,6 +143,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         seeds=cfg.seeds,
         modalities=_modalities(cfg),
         track_set=cfg.track_set,
+        coefs_table=None if table is None else table_record(*table),
     )
     pending = [run for run in runs if run_state(root, run) is not RunState.COMPLETE]
     log.info(
@@ -217,8 +242,16 @@ def run_one(cfg: DictConfig, config_dir: Path) -> str:
             f"hydra.searchpath=[{searchpath}]",
         ],
     )
-    if cfg.experiment.coefs:
-        run_cfg = with_shared_coefs(run_cfg, load_coefs_table(config_dir, cfg.experiment.coefs))
+    table = shared_table(cfg, config_dir)
+    if table is not None and run_cfg.method != "rl":  # rl trains no term a table weighs
+        name, values = table
+        observed = table_name(cfg.track_set, run_cfg.env.modalities)
+        if observed != name:  # a budget or variant set env.modalities, not the launch
+            raise ValueError(
+                f"run {cfg.run_id} observes {list(run_cfg.env.modalities)}, but the launch's "
+                f"c_i table is {name}: launch with modalities=[...] set to its sensors"
+            )
+        run_cfg = with_shared_coefs(run_cfg, values, name)
     run_dir = Path(run_cfg.run_dir)
     # Imported here: the launching process never trains, and stays light to start.
     from torchrl_srl.training.loop import train

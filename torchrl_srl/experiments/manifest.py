@@ -28,10 +28,12 @@ def write_manifest(
     seeds: int,
     modalities: list[str] | None = None,
     track_set: str = "procedural",
+    coefs_table: dict[str, str] | None = None,
 ) -> Path:
     """Write the folder's manifest: the runs of every launch into it so far, this one's added
     (a launch of some variants or tracks does not drop the others'). Refuses a folder whose runs
-    were launched with other sensors (its complete runs would otherwise count as this launch's).
+    were launched with other sensors or another c_i table (``coefs_table``: its name and hash;
+    its complete runs would otherwise count as this launch's).
     """
     path = folder / MANIFEST
     earlier = []
@@ -44,6 +46,15 @@ def write_manifest(
                 f"{folder} holds runs launched with modalities={before}, not {modalities}: "
                 "launch with the same modalities, or into another results_root"
             )
+        table_before = previous.get("coefs_table")
+        if table_before is not None and coefs_table is not None and table_before != coefs_table:
+            raise ValueError(
+                f"{folder} holds runs launched with the c_i table "
+                f"{OmegaConf.to_container(table_before)}, not {coefs_table}: launch into "
+                "another results_root"
+            )
+        if coefs_table is None and table_before is not None:
+            coefs_table = OmegaConf.to_container(table_before)
     folder.mkdir(parents=True, exist_ok=True)
     manifest = {
         "experiment": experiment.name,
@@ -52,6 +63,7 @@ def write_manifest(
         "seeds": seeds,
         "modalities": modalities,  # null: each recipe's own (all three sensors)
         "track_set": track_set,
+        "coefs_table": coefs_table,  # null: each run calibrated its own c_i
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
     }
     launched = [

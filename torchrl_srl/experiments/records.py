@@ -4,8 +4,8 @@ Only each run's ``config.yaml``, ``episodes.jsonl`` and ``eval.jsonl`` are read 
 checkpoint), so a folder of records can be committed and reported anywhere. A folder is refused,
 naming the runs, when runs of its manifest are missing or unfinished (no evaluation at the
 run's last step), when its variants do not cover the same train tracks and seeds (a grid part
-launched), when its runs ran different budgets, or when a run has no first episode (the 0 of
-the paper's scale).
+launched), when its runs ran different budgets or different c_i tables, or when a run has no
+first episode (the 0 of the paper's scale).
 """
 
 from __future__ import annotations
@@ -30,6 +30,9 @@ class RunRecords:
     test_tracks: tuple[str, ...]
     episodes: tuple[dict, ...]
     evaluations: tuple[dict, ...]
+    #: "<name> <sha256>" of the run's shared c_i table, "none recorded" where its config names
+    #: none, None for ``rl`` (it trains no SRL term, so no table weighs anything of it)
+    coefs_table: str | None = None
 
 
 def load_results(
@@ -77,6 +80,14 @@ def load_results(
             for (steps, interval), names in sorted(budgets.items())
         }
         raise ValueError(f"{folder} mixes budgets; runs per budget: {described}")
+    tables: dict[str, list[str]] = {}
+    for run in runs:
+        if run.coefs_table is not None:
+            tables.setdefault(run.coefs_table, []).append(run.name)
+    if len(tables) > 1:
+        raise ValueError(
+            f"{folder} mixes c_i tables; runs per table: {dict(sorted(tables.items()))}"
+        )
     without_first = [r.name for r in runs if not any(e["episode"] == 0 for e in r.episodes)]
     if without_first:
         raise ValueError(
@@ -126,7 +137,15 @@ def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
         test_tracks=tuple(config.env.test_tracks),
         episodes=tuple(_read_jsonl(paths[1])),
         evaluations=evaluations,
+        coefs_table=_coefs_table(config),
     )
+
+
+def _coefs_table(config: DictConfig) -> str | None:
+    if config.get("method") == "rl":
+        return None
+    table = config.get("srl", {}).get("coefs_table")
+    return "none recorded" if table is None else f"{table.name} {table.sha256}"
 
 
 def _read_jsonl(path: Path) -> list[dict]:

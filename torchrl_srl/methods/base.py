@@ -117,7 +117,8 @@ class BaseUpdater:
         losses = self._losses(loss_module, batch)
         total = sum_losses(losses)
         self.optimizer.zero_grad(set_to_none=True)
-        total.backward()
+        if isinstance(total, torch.Tensor):  # an int: every term weighted 0, nothing to learn
+            total.backward()
         if self.max_grad_norm is not None:
             torch.nn.utils.clip_grad_norm_(
                 self.optimizer.param_groups[0]["params"], self.max_grad_norm

@@ -51,6 +51,8 @@ from torchrl_srl.objectives.calibration import embedding_gradient_norm
 
 #: ``Updater(precision=...)``: what the pixel encoder's convolutions compute in during updates.
 PRECISIONS = ("fp32", "bf16")
+#: ``Updater(qfix_actions=...)``: the action values eq. (11) keeps (``srl.qfix_actions``).
+QFIX_ACTIONS = ("all", "taken")
 
 
 class Updater(BaseUpdater):
@@ -62,6 +64,8 @@ class Updater(BaseUpdater):
             class (``sac`` is :class:`~torchrl_srl.methods.SACUpdater`'s).
         terms: SRL term names (``make_srl_terms``); ``probe``: those built probe-only.
         coefs: c_i per term; srl_coef: c_SRL; qfix_coef: c_Qfix (``alt`` only).
+        qfix_actions: the action values eq. (11) holds in place: ``"all"`` (every action's
+            Q-value) or ``"taken"`` (the stored action's only); see :class:`QFixLoss`.
         gamma: discount; lr, betas: Adam; max_grad_norm: optional clipping.
         target_update_interval: RL updates between hard target refreshes.
         alt_phase_updates: most updates per ``alt`` phase; a longer run alternates several
@@ -95,6 +99,7 @@ class Updater(BaseUpdater):
         coefs: Mapping[str, float] | None = None,
         srl_coef: float = 0.5,
         qfix_coef: float = 1.0,
+        qfix_actions: str = "all",
         gamma: float = 0.95,
         lr: float = 3e-4,
         betas: tuple[float, float] = (0.9, 0.999),
@@ -121,6 +126,8 @@ class Updater(BaseUpdater):
         ):
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
+        if qfix_actions not in QFIX_ACTIONS:
+            raise ValueError(f"qfix_actions must be one of {QFIX_ACTIONS}, got {qfix_actions!r}")
         if precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         if qfix_coef < 0 or srl_coef < 0:
@@ -132,6 +139,7 @@ class Updater(BaseUpdater):
             coefs=coefs,
             srl_coef=srl_coef,
             qfix_coef=qfix_coef,
+            qfix_actions=qfix_actions,
             gamma=gamma,
             lr=lr,
             betas=betas,
@@ -157,7 +165,7 @@ class Updater(BaseUpdater):
         self.sim_loss = SRLLoss(
             encoder, srl_terms, coefs=coefs, srl_coef=srl_coef, rl_loss=self.dqn
         )
-        self.qfix = QFixLoss(model.q_network)
+        self.qfix = QFixLoss(model.q_network, taken_action_only=qfix_actions == "taken")
         self.srl_phase_loss = SRLLoss(
             encoder,
             srl_terms,

@@ -71,7 +71,9 @@ class SRLLoss(LossModule):
     Q-fix or the RL loss itself (one whose networks read the embedding key, e.g. ``SACLoss``
     with heads on the embedding) reads the embeddings, then returns ``loss_rl`` (the RL loss's ``loss*`` entries summed), ``loss_qfix`` = c_Qfix L_Qfix,
     and for each SRL term ``loss_<name>`` = c_SRL c_name L_name, plus the unweighted values as
-    detached ``raw_<name>`` metrics. An RL loss that returns several entries (SAC: actor,
+    detached ``raw_<name>`` metrics. A term whose weight is 0 (c_Qfix = 0, c_name = 0) has no
+    ``loss_`` entry: it reaches no parameter, so an optimiser step leaves the parameters only it
+    reaches bitwise unchanged. An RL loss that returns several entries (SAC: actor,
     critic, alpha, entropy) also has each as a detached ``rl_<entry>`` metric. A probe-only
     term is weighted by c_name alone (it does not shape the representation, so c_SRL, the
     representation trade-off, does not apply).
@@ -191,11 +193,19 @@ class SRLLoss(LossModule):
                 priority = getattr(self.rl_loss.tensor_keys, "priority", None)
                 if priority is not None and priority in td.keys(True):
                     tensordict.set(priority, td.get(priority))
-            if self.qfix is not None:
+            # A term weighted 0 is left out of the graph: its parameters then get no gradient
+            # (None, not zeros), so Adam's momentum cannot keep moving them (c_Qfix = 0, the
+            # paper's "alt without Q-fix", must leave the Q head where the RL phase left it).
+            if self.qfix is not None and self.qfix_coef.item() != 0:
                 out["loss_qfix"] = self.qfix_coef * _term_value(self.qfix, td)
         for name, term in self.terms.items():
+            weight = self.term_weight(name)
+            if weight.item() == 0:
+                with torch.no_grad():
+                    out[f"raw_{name}"] = _term_value(term, td)
+                continue
             value = _term_value(term, td)
-            out[f"loss_{name}"] = self.term_weight(name) * value
+            out[f"loss_{name}"] = weight * value
             out[f"raw_{name}"] = value.detach()
         return TensorDict(out, batch_size=[])
 

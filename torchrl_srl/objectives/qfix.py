@@ -36,9 +36,12 @@ class QFixLoss(SRLLossBase):
     those experiences (e.g. ``experiences.split(16)``) and compares the current Q-values with
     their snapshot rows.
 
-    L_Qfix = sum_a ( Q(s(o), a) - Q^i(s(o), a) )^2 per experience (all actions: the motivation
-    is that the ordering of the action values, i.e. the policy, should not change), or only
-    a = the stored action with ``taken_action_only=True``; reduced over the batch.
+    Eq. (11) writes ``Q(s(o), a)`` without saying which ``a``: every action, or the action the
+    experience took. Both readings are here: L_Qfix = sum_a ( Q(s(o), a) - Q^i(s(o), a) )^2 per
+    experience (all actions, the default: the motivation is that the ordering of the action
+    values, i.e. the policy, should not change), or only a = the stored action with
+    ``taken_action_only=True`` (``srl.qfix_actions=taken`` in a run's config); reduced over the
+    batch.
 
     Keys: reads the Q-network's inputs (a precomputed ``embedding`` is reused, see
     :class:`~torchrl_srl.modules.ReuseEmbedding`), ``snapshot_index``, and ``action`` with

@@ -332,6 +332,8 @@ def make_updater(
     else:
         settings |= dict(
             qfix_coef=1.0 if isinstance(cfg.srl.qfix_coef, str) else float(cfg.srl.qfix_coef),
+            # Run directories saved before srl.qfix_actions existed held all action values.
+            qfix_actions=cfg.srl.get("qfix_actions", "all"),
             target_update_interval=cfg.rl.target_update_interval,
             alt_phase_updates=cfg.srl.alt_phase_updates,
             trainable="q_head" if cfg.init.fixed_representation else "all",
@@ -415,8 +417,9 @@ def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> N
         for name, value in chosen.items():
             logger.log_scalar(f"calibration/c_{name}", value, step=step)
     if qfix_auto:
+        # The drift Q-fix counters is that of a whole SRL phase (srl.alt_phase_updates).
         experiences = updater.sample(
-            replay_buffer, min(cfg.srl.alt_phase_updates, 64) * cfg.buffer.batch_size
+            replay_buffer, cfg.srl.alt_phase_updates * cfg.buffer.batch_size
         )
         qfix_coef, rl_norm, qfix_norm = calibrate_qfix_coef(
             updater, experiences, cfg.buffer.batch_size

@@ -11,6 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from torchrl_srl.envs.constants import IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.methods.registry import METHODS
+from torchrl_srl.methods.updater import QFIX_ACTIONS
 
 
 def validate_config(cfg: DictConfig) -> None:
@@ -98,6 +99,9 @@ def validate_config(cfg: DictConfig) -> None:
         value = cfg.srl[name]
         if isinstance(value, str) and value != "auto":
             raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
+    qfix_actions = cfg.srl.get("qfix_actions", "all")
+    if qfix_actions not in QFIX_ACTIONS:
+        raise ValueError(f"srl.qfix_actions={qfix_actions!r}: expected one of {list(QFIX_ACTIONS)}")
     stray = [term for term in cfg.srl.probe if term not in cfg.srl.terms]
     if stray:
         raise ValueError(

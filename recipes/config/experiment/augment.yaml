@@ -4,7 +4,7 @@
 # random shift of the replayed pixels (up to 4 px, DrQ's pad), against fig3's rl and alt.
 name: augment
 figure: augment
-coefs: procedural
+coefs: setting
 variants:
   rl_shift: {recipe: rl_torcs, overrides: [buffer.random_shift=4]}
   alt_shift: {recipe: alt_torcs, overrides: [buffer.random_shift=4]}

@@ -3,7 +3,7 @@
 # one train track (tested on the other three), with one seed, at the launch's budget.
 name: fig3
 figure: fig3             # the report draws <figure>.png
-coefs: procedural        # the shared c_i table recipes/config/coefs/<coefs>.yaml; null: per-run auto
+coefs: setting           # the c_i table of the launch's setting (recipes/config/coefs/); null: per-run auto
 variants:
   rl: {recipe: rl_torcs}
   sim: {recipe: sim_torcs}

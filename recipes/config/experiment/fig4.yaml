@@ -2,7 +2,7 @@
 # appendix value, i.e. fig3's runs, which this grid shares instead of running them again.
 name: fig4
 figure: fig4
-coefs: procedural
+coefs: setting
 variants:
   rl_k8: {recipe: rl_torcs, overrides: [buffer.sample_reuse=8]}
   rl: {from: fig3}

@@ -2,7 +2,7 @@
 # drops slowness, diversity and both dynamics losses. alt and rl (fig3's runs) for comparison.
 name: fig5
 figure: fig5
-coefs: procedural
+coefs: setting
 variants:
   alt_no_autoencoding:
     recipe: alt_torcs

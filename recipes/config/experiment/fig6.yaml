@@ -4,7 +4,7 @@
 # learn on-line with the representation fixed (SR fixed: only the Q head), rl or alt.
 name: fig6
 figure: fig6
-coefs: procedural
+coefs: setting
 shared_dataset: true     # one collection run, <folder>/dataset, before the grid
 variants:
   srl_fixed: {recipe: pretrain_torcs, overrides: [pretrain.objective=srl, method=fixed]}

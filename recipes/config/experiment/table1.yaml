@@ -1,7 +1,7 @@
 # Table I (§V): the best variant per (train track, evaluation track) pair, from fig3's runs.
 name: table1
 figure: fig3
-coefs: procedural
+coefs: setting
 variants:
   rl: {from: fig3}       # "from": the run of that experiment's variant, in its folder
   sim: {from: fig3}

@@ -2,7 +2,7 @@
 # c_i of eq. (9)/(10) and c_Qfix of eq. (10), chosen once for every run of a grid
 # (§IV). Written by torchrl_srl.experiments.calibrate (its docstring: how), do not edit:
 #   python -m torchrl_srl.experiments.calibrate --name procedural
-# on 2026-12-17.
+# on 2026-12-17 (then named procedural; its c_Qfix measured on a 64-update phase's drift).
 srl:
   coefs:
     autoencoding_pixels: 0.003852
