@@ -1,4 +1,5 @@
 import pytest
+from omegaconf import OmegaConf
 
 from tests.experiments.conftest import CONFIG_DIR
 from torchrl_srl.experiments.grid import expand_grid, experiment_names, load_experiment
@@ -60,6 +61,54 @@ def test_csrl_and_fig5_variants(tmp_path):
     fig5 = _grid("fig5", tmp_path, variants=["alt_no_temporal"], train_tracks=["track1"])
     (terms,) = {o for r in fig5 for o in r.overrides if o.startswith("srl.terms")}
     assert terms == "srl.terms=[autoencoding_pixels,autoencoding_track,reward_prediction]"
+
+
+def _terms_of(runs, variant):
+    (terms,) = {o for r in runs if r.variant == variant for o in r.overrides if "srl.terms" in o}
+    return terms.removeprefix("srl.terms=[").removesuffix("]").split(",")
+
+
+def test_without_the_camera_each_ablation_trains_exactly_the_terms_its_sensors_have(tmp_path):
+    ablations = [v for v in load_experiment(CONFIG_DIR, "fig5").variants if v.startswith("alt_")]
+    runs = _grid("fig5", tmp_path, variants=ablations, modalities=["track", "car"])
+    vector_terms = [
+        "autoencoding_track",
+        "reward_prediction",
+        "slowness",
+        "diversity",
+        "inverse_dynamics",
+        "forward_dynamics",
+    ]
+    for variant in ablations:
+        terms = _terms_of(runs, variant)
+        assert "autoencoding_pixels" not in terms, variant  # no camera, no pixel decoder
+        assert set(terms) < set(vector_terms), variant  # each drops at least one term it has
+    assert _terms_of(runs, "alt_no_autoencoding") == vector_terms[1:]
+    assert _terms_of(runs, "alt_no_temporal") == ["autoencoding_track", "reward_prediction"]
+    assert _terms_of(runs, "alt_no_dynamics") == vector_terms[:4]
+    with_camera = _grid("fig5", tmp_path, variants=["alt_no_autoencoding"])
+    assert "autoencoding" not in ",".join(_terms_of(with_camera, "alt_no_autoencoding"))
+
+
+def test_an_ablation_that_drops_nothing_its_sensors_have_is_refused(tmp_path):
+    experiment = OmegaConf.create(
+        {
+            "name": "pixels_off",
+            "figure": "fig5",
+            "variants": {
+                "alt_no_pixels": {"recipe": "alt_torcs", "without": ["autoencoding_pixels"]}
+            },
+        }
+    )
+    with pytest.raises(ValueError, match="drops none of the terms the sensors"):
+        expand_grid(
+            CONFIG_DIR,
+            experiment,
+            seeds=1,
+            budget="short",
+            results_root=tmp_path,
+            modalities=["track", "car"],
+        )
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,8 @@
 """Named experiments (``recipes/config/experiment/<name>.yaml``) expanded into their runs.
 
-An experiment lists variants; each variant is a recipe config plus overrides, or ``from:
-<experiment>``, which names the run of the same variant in that experiment (fig4's K = 16 is
+An experiment lists variants; each variant is a recipe config plus overrides (and, for an
+ablation, ``without: [terms]``: the paper's SRL terms that the launch's sensors observe, less
+those, written out as the run's ``srl.terms``), or ``from: <experiment>``, which names the run of the same variant in that experiment (fig4's K = 16 is
 fig3's ``rl``: the same config is never run twice). A grid is variant x train track x seed, each
 train track tested on the other three of :data:`TRACK_POOL` (§IV). A run's identity (the
 experiment that owns its variant, variant, train track, seed, budget and track set) decides its
@@ -23,6 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
+
+from torchrl_srl.objectives.registry import PAPER_TERMS
 
 #: §IV: "a pool of four tracks for training and testing"; train on one, test on the other three.
 TRACK_POOL = ("track1", "track2", "track3", "track4")
@@ -89,6 +92,37 @@ def resolve_variant(
         experiment = load_experiment(config_dir, definition["from"])
 
 
+def observed_terms(modalities: list[str] | None) -> list[str]:
+    """The paper's SRL terms a sensor set can train (``None``: the recipes' three sensors): an
+    auto-encoding term needs its modality, every other term reads only the embeddings."""
+    return [
+        term
+        for term in PAPER_TERMS
+        if not term.startswith("autoencoding_")
+        or modalities is None
+        or term.removeprefix("autoencoding_") in modalities
+    ]
+
+
+def ablation_terms(variant: str, without: list[str], modalities: list[str] | None) -> list[str]:
+    """The terms of an ablation ``variant`` for a sensor set: those observed, less ``without``.
+    Refuses a variant that names an unknown term or, for this sensor set, drops nothing (it
+    would run the full method again under another name)."""
+    unknown = [term for term in without if term not in PAPER_TERMS]
+    if unknown:
+        raise ValueError(
+            f"variant {variant!r}: without={list(without)} names {unknown}, expected terms of "
+            f"{list(PAPER_TERMS)}"
+        )
+    observed = observed_terms(modalities)
+    if not set(without) & set(observed):
+        raise ValueError(
+            f"variant {variant!r}: without={list(without)} drops none of the terms the sensors "
+            f"{modalities} train ({observed})"
+        )
+    return [term for term in observed if term not in without]
+
+
 def folder_name(experiment: str, budget: str, tracks: str = DEFAULT_TRACKS) -> str:
     if tracks == DEFAULT_TRACKS:
         return f"{experiment}-{budget}"
@@ -141,6 +175,9 @@ def expand_grid(
         owner, definition = resolve_variant(config_dir, experiment, variant)
         recipe = definition.recipe
         overrides = [*definition.get("overrides", []), f"budget={budget}", f"tracks={tracks}"]
+        if "without" in definition:
+            terms = ablation_terms(variant, list(definition.without), modalities)
+            overrides.append(f"srl.terms=[{','.join(terms)}]")
         if modalities is not None:
             overrides.append(f"env.modalities=[{','.join(modalities)}]")
         folder[owner] = folder_name(owner, budget, tracks)

@@ -1,24 +1,28 @@
 # Fig. 5 (§V "Individual SRL losses"): alt with each SRL loss turned off in turn; "no temporal"
 # drops slowness, diversity and both dynamics losses. alt and rl (fig3's runs) for comparison.
+# Each ablation names the terms it leaves out: a run trains the paper's terms its sensors
+# observe, less those (without the camera the auto-encoder is autoencoding_track alone), and
+# its config.yaml lists exactly the terms it trained.
 name: fig5
 figure: fig5
 coefs: setting
 variants:
   alt_no_autoencoding:
     recipe: alt_torcs
-    overrides: ["srl.terms=[reward_prediction,slowness,diversity,inverse_dynamics,forward_dynamics]"]
+    without: [autoencoding_pixels, autoencoding_track]
   alt_no_reward_prediction:
     recipe: alt_torcs
-    overrides: ["srl.terms=[autoencoding_pixels,autoencoding_track,slowness,diversity,inverse_dynamics,forward_dynamics]"]
+    without: [reward_prediction]
   alt_no_slowness_diversity:
     recipe: alt_torcs
-    overrides: ["srl.terms=[autoencoding_pixels,autoencoding_track,reward_prediction,inverse_dynamics,forward_dynamics]"]
+    without: [slowness, diversity]
   alt_no_dynamics:
     recipe: alt_torcs
-    overrides: ["srl.terms=[autoencoding_pixels,autoencoding_track,reward_prediction,slowness,diversity]"]
+    without: [inverse_dynamics, forward_dynamics]
   alt_no_temporal:
     recipe: alt_torcs
-    overrides: ["srl.terms=[autoencoding_pixels,autoencoding_track,reward_prediction]"]
+    without: [slowness, diversity, inverse_dynamics, forward_dynamics]
   alt: {from: fig3}
   rl: {from: fig3}
-compare: [[alt, alt_no_temporal], [alt_no_temporal, rl], [alt, rl]]
+compare: [[alt, alt_no_temporal], [alt_no_temporal, rl], [alt, rl], [alt, alt_no_dynamics],
+          [alt, alt_no_slowness_diversity]]
