@@ -184,7 +184,51 @@ def test_a_one_seed_report_gives_no_intervals_rather_than_zero_width_ones(result
     assert summary["comparisons"][0]["probability_of_improvement_test_ci"] == [None, None]
     table = paths["table"].read_text()
     assert "P(alt > rl) on test = 1.00 (no CI: one run a task)" in table
-    assert table.count("(no CI: one run a task)") == 1 + 2 * 2  # the finding, 2 variants x 2
+    # The finding, 2 variants x 2 scores, and the two checks of fig3's claims on alt and rl.
+    assert table.count("(no CI: one run a task)") == 1 + 2 * 2 + 2
+    assert "alt > rl on test pairs: P = 1.00 (no CI: one run a task), not resolved" in table
+
+
+def _with_claims(folder, claims):
+    manifest = OmegaConf.load(folder / "experiment.yaml")
+    manifest.claims = claims
+    OmegaConf.save(manifest, folder / "experiment.yaml")
+
+
+def test_each_claim_gets_a_verdict_from_the_interval_of_its_checks(results_folder):
+    _with_claims(
+        results_folder,
+        [
+            {"claim": "alt generalises better", "expect": ["alt > rl on test"]},
+            {"claim": "rl generalises better", "expect": ["rl > alt on test"]},
+            {"claim": "alt learns faster", "expect": ["alt > rl on speed", "alt > rl on train"]},
+            {"claim": "about another variant", "expect": ["sim > rl on test"]},
+        ],
+    )
+    claims = {c["claim"]: c for c in build_summary(results_folder)["claims"]}
+    better = claims["alt generalises better"]
+    assert better["verdict"] == "holds" and better["checks"][0]["ci"][0] > 0.5
+    assert claims["rl generalises better"]["verdict"] == "contradicted"
+    assert claims["rl generalises better"]["checks"][0]["verdict"] == "reversed"
+    assert [c["verdict"] for c in claims["alt learns faster"]["checks"]] == ["holds", "holds"]
+    assert claims["about another variant"]["checks"] == []
+    assert claims["about another variant"]["verdict"].startswith("not tested")
+    table = write_report(results_folder)["table"].read_text()
+    assert "- **alt learns faster**: holds (holds 2 of 2 checks)" in table
+
+
+def test_a_check_two_variants_do_not_separate_is_not_resolved(results_folder):
+    # rl against itself: P = 0.5 with a CI around it.
+    _with_claims(results_folder, [{"claim": "a tie", "expect": ["rl > rl on test"]}])
+    (claim,) = build_summary(results_folder)["claims"]
+    low, high = claim["checks"][0]["ci"]
+    assert low < 0.5 < high and claim["verdict"] == "not resolved"
+
+
+def test_a_malformed_check_is_named(results_folder):
+    _with_claims(results_folder, [{"claim": "vague", "expect": ["alt beats rl"]}])
+    with pytest.raises(ValueError, match="check 'alt beats rl' is not"):
+        build_summary(results_folder)
 
 
 def test_variants_reports_the_variants_whose_runs_are_in_while_others_run(results_folder, capsys):

@@ -65,6 +65,7 @@ def write_manifest(
         "track_set": track_set,
         "coefs_table": coefs_table,  # null: each run calibrated its own c_i
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
+        "claims": OmegaConf.to_container(experiment.get("claims", [])),
     }
     launched = [
         {

@@ -7,7 +7,9 @@ writes into that folder ``table1.md`` (findings, Table I, final scores, diagnost
 number of both). Only the runs' small records are read (:mod:`.records`). Performance is the
 paper's normalised scale (§IV, :mod:`.curves`); each variant's final scores are given as the
 paper's mean ± half a std and as rliable's IQM with stratified-bootstrap 95% CIs; the finding
-lines compare the experiment's ``compare`` pairs. The same records give byte-identical
+lines compare the experiment's ``compare`` pairs, and its ``claims`` (the paper's statements,
+e.g. "alt > rl on test") each get a verdict from P(improvement) and its CI: ``holds`` (CI above
+0.5), ``reversed`` (below) or ``not resolved`` (the CI contains 0.5). The same records give byte-identical
 ``table1.md`` and ``summary.json``. ``--seeds N`` and ``--variants A B`` report a part of the
 grid (its first seeds, some variants) into a sub-folder naming it, while the rest runs.
 """
@@ -17,11 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import statistics
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from torchrl_srl.experiments.curves import folder_scales, run_curves
 from torchrl_srl.experiments.figures import plot_curves
@@ -71,8 +75,14 @@ def build_summary(
             members,
             lambda r: {f"{r.train_track}->{t}": v[-1] for t, v in curves[id(r)].test.items()},
         )
-        matrices[variant] = {"train": train_matrix, "test": test_matrix}
-        final[variant] = {kind: _final_scores(matrix) for kind, matrix in matrices[variant].items()}
+        # Learning speed: the mean of the train curve over the evaluations (its area).
+        speed_matrix = _by_task(
+            members, lambda r: {r.train_track: float(np.mean(curves[id(r)].train))}
+        )
+        matrices[variant] = {"train": train_matrix, "test": test_matrix, "speed": speed_matrix}
+        final[variant] = {
+            kind: _final_scores(matrices[variant][kind]) for kind in ("train", "test")
+        }
         final[variant]["test"]["stalled"] = _stalled(members)
         for run in members:
             pair_scores[(run.train_track, run.train_track)].setdefault(variant, []).append(
@@ -82,6 +92,7 @@ def build_summary(
                 pair_scores[(run.train_track, track)].setdefault(variant, []).append(values[-1])
 
     table = best_per_pair(pair_scores)
+    claims = [_claim(entry, matrices) for entry in claims_of(manifest)]
     comparisons = [
         _compare(a, b, matrices, table)
         for a, b in manifest.compare
@@ -104,6 +115,7 @@ def build_summary(
             "table1": table,
             "comparisons": comparisons,
             "findings": [c["finding"] for c in comparisons] + _table_findings(table),
+            **({"claims": claims} if claims else {}),
             "diagnostics": _diagnostics(by_variant),
         }
     )
@@ -172,6 +184,77 @@ def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
         "probability_of_improvement_test_ci": [low, high],
         "finding": finding,
     }
+
+
+#: A claim's check: "<variant> > <variant> on <test|train|speed>" (speed: the train curve's mean).
+CHECK = re.compile(r"^(\w+) > (\w+) on (test|train|speed)$")
+#: Where a folder whose manifest predates ``claims`` finds its experiment's.
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "recipes" / "config" / "experiment"
+ON = {"test": "test pairs", "train": "train tracks", "speed": "training speed"}
+
+
+def claims_of(manifest) -> list:
+    """The experiment's claims: its manifest's, else its config's in this checkout, else none."""
+    if "claims" in manifest:
+        return list(manifest.claims)
+    path = EXPERIMENTS / f"{manifest.experiment}.yaml"
+    return list(OmegaConf.load(path).get("claims", [])) if path.exists() else []
+
+
+def _claim(entry, matrices: dict) -> dict:
+    """One claim of the paper with a verdict per check and overall.
+
+    A check "a > b on <kind>" holds when the 95% CI of P(a > b) lies above 0.5, is reversed
+    when it lies below, and is not resolved when it contains 0.5 (or there is no CI). The claim
+    holds when every check does, is contradicted when any check is reversed, else not resolved.
+    Checks whose variants the report lacks are left out.
+    """
+    checks = []
+    for text in entry.expect:
+        match = CHECK.match(text)
+        if match is None:
+            raise ValueError(
+                f"claim {entry.claim!r}: check {text!r} is not '<variant> > <variant> on "
+                f"<test|train|speed>'"
+            )
+        a, b, kind = match.groups()
+        if a not in matrices or b not in matrices:
+            continue
+        p, low, high = probability_of_improvement(matrices[a][kind], matrices[b][kind])
+        resolved = low is not None and math.isfinite(low) and math.isfinite(high)
+        if resolved and low > 0.5:
+            verdict = "holds"
+        elif resolved and high < 0.5:
+            verdict = "reversed"
+        else:
+            verdict = "not resolved"
+        checks.append({"check": text, "probability": p, "ci": [low, high], "verdict": verdict})
+    verdicts = {check["verdict"] for check in checks}
+    if not checks:
+        overall = "not tested (its variants are not in this report)"
+    elif verdicts == {"holds"}:
+        overall = "holds"
+    elif "reversed" in verdicts:
+        overall = "contradicted"
+    else:
+        overall = "not resolved"
+    return {"claim": entry.claim, "verdict": overall, "checks": checks}
+
+
+def _claim_lines(claim: dict) -> list[str]:
+    counts: dict[str, int] = defaultdict(int)
+    for check in claim["checks"]:
+        counts[check["verdict"]] += 1
+    tally = ", ".join(f"{verdict} {n}" for verdict, n in sorted(counts.items()))
+    of = f" ({tally} of {len(claim['checks'])} checks)" if len(claim["checks"]) > 1 else ""
+    lines = [f"- **{claim['claim']}**: {claim['verdict']}{of}"]
+    for check in claim["checks"]:
+        a, b, kind = CHECK.match(check["check"]).groups()
+        lines.append(
+            f"  - {a} > {b} on {ON[kind]}: P = {check['probability']:.2f} "
+            f"{_interval(*check['ci'], 2)}, {check['verdict']}"
+        )
+    return lines
 
 
 def _table_findings(table: list[dict]) -> list[str]:
@@ -270,6 +353,7 @@ def report_markdown(summary: dict) -> str:
         "",
         *[f"- {line}" for line in summary["findings"]],
         "",
+        *_claims_section(summary),
         "## Table I: best variant per (train, evaluation) track",
         "",
         "Diagonal: training performance. Best vs runner-up: `≈` their 95% CIs overlap, `>` they "
@@ -307,6 +391,22 @@ def report_markdown(summary: dict) -> str:
                     )
                     lines.append(f"| {variant} | {kind} | {name} | {value} |")
     return "\n".join(lines) + "\n"
+
+
+def _claims_section(summary: dict) -> list[str]:
+    if not summary.get("claims"):
+        return []
+    lines = [
+        "## The paper's claims",
+        "",
+        "Each check is P(improvement) with its stratified-bootstrap 95% CI: holds (CI above "
+        "0.5), reversed (below), not resolved (it contains 0.5). Training speed: the mean of a "
+        "run's normalised train curve over its evaluations.",
+        "",
+    ]
+    for claim in summary["claims"]:
+        lines += _claim_lines(claim)
+    return [*lines, ""]
 
 
 def report_folder(folder: Path, seeds: int | None, variants: list[str] | None) -> Path:

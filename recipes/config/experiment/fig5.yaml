@@ -26,3 +26,13 @@ variants:
   rl: {from: fig3}
 compare: [[alt, alt_no_temporal], [alt_no_temporal, rl], [alt, rl], [alt, alt_no_dynamics],
           [alt, alt_no_slowness_diversity]]
+# The paper's statements on Fig. 5 (§V "Individual SRL losses"); see fig3.yaml for the checks.
+claims:
+  - claim: "the (inverse) dynamics loss is what slows learning on the training track"
+    expect: [alt_no_dynamics > alt on speed]
+  - claim: "leaving out the (inverse) dynamics loss drops generalisation"
+    expect: [alt > alt_no_dynamics on test]
+  - claim: "leaving out slowness and diversity drops generalisation"
+    expect: [alt > alt_no_slowness_diversity on test]
+  - claim: "without the temporal losses generalisation falls to rl's level"
+    expect: [alt > alt_no_temporal on test]
