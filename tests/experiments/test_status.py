@@ -24,6 +24,15 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path):
     assert job_overrides(tmp_path, SPEC)[-1] == f"resume='{run}'"
 
 
+def test_a_run_with_a_checkpoint_but_no_pointer_resumes_instead_of_losing_its_records(tmp_path):
+    run = tmp_path / SPEC.run_id
+    (run / "checkpoints" / "step_000000000300").mkdir(parents=True)
+    (run / "episodes.jsonl").write_text('{"episode": 0}\n')
+    assert run_state(tmp_path, SPEC) is RunState.RESUMABLE
+    assert job_overrides(tmp_path, SPEC)[-1] == f"resume='{run}'"
+    assert (run / "episodes.jsonl").exists()
+
+
 def test_a_run_killed_before_its_first_checkpoint_restarts_without_its_partial_records(tmp_path):
     run = tmp_path / SPEC.run_id
     run.mkdir(parents=True)

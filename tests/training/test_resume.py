@@ -1,4 +1,5 @@
 import json
+import logging
 import os
 import shutil
 import signal
@@ -273,3 +274,30 @@ def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(recipe, smoke_co
         assert torch.equal(resumed["updater"]["model"][name], value), name
     assert torch.equal(resumed["rng"]["torch"], expected["rng"]["torch"])
     assert (cut / "model.pt").exists()
+
+
+def test_a_damaged_newest_checkpoint_is_skipped_and_the_run_resumes_bit_identically(
+    smoke_config, tmp_path, caplog
+):
+    cfg = smoke_config("rl_torcs", "env.modalities=[track,car]", "total_steps=550")
+    reference = tmp_path / "reference"
+    train(cfg, run_dir=reference)
+    # As if the disk cut the newest checkpoint's replay short and garbled the pointer.
+    damaged = tmp_path / "damaged"
+    shutil.copytree(reference, damaged)
+    first, last = sorted((damaged / "checkpoints").glob("step_*"))
+    memmap = max((last / "replay_buffer").rglob("*.memmap"), key=lambda p: p.stat().st_size)
+    memmap.write_bytes(memmap.read_bytes()[:1000])
+    (damaged / "checkpoints" / "latest").write_text("garbage")
+
+    with caplog.at_level(logging.INFO):
+        train(OmegaConf.merge(cfg, {"resume": str(damaged)}), damaged)
+    step = int(first.name.removeprefix("step_"))
+    assert f"skipping checkpoint {last}: " in caplog.text
+    assert f"resumed at {step} env steps" in caplog.text
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        assert _records(damaged, name) == _records(reference, name), name
+    assert sorted(p.name for p in (damaged / "checkpoints").glob("step_*")) == [
+        first.name,
+        last.name,
+    ]

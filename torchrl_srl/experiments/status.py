@@ -38,7 +38,10 @@ def run_state(results_root: Path, spec: RunSpec) -> RunState:
     # launching into a folder of committed results must never restart and clear it.
     if (records / "model.pt").exists() or (records / EXPORTED_MARK).exists():
         return RunState.COMPLETE
-    if (records / "checkpoints" / "latest").exists():
+    # Any checkpoint directory, verified or not: the resume picks the newest that verifies and
+    # starts over only when none does, so records are never cleared here while one might.
+    checkpoints = records / "checkpoints"
+    if (checkpoints / "latest").exists() or any(checkpoints.glob("step_*")):
         return RunState.RESUMABLE
     return RunState.FRESH
 

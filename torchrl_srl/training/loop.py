@@ -287,12 +287,17 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
 
 
 def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
-    """Load the latest checkpoint (if any) and cut the records back to it; its counters."""
-    if checkpointer.latest() is None:
-        log.warning("%s has no checkpoint yet: the run starts over", run_dir)
+    """Load the newest checkpoint that verifies and cut the records (and the newer checkpoints,
+    damaged) back to it; its counters. With none, the run starts over: no records, no counters."""
+    latest = checkpointer.latest()
+    if latest is None:
+        log.warning("%s has no checkpoint that verifies: the run starts over", run_dir)
+        checkpointer.discard_newer(None)
         trim_records(run_dir, 0)
+        (run_dir / "model.pt").unlink(missing_ok=True)
         return {}
-    counters = checkpointer.load()
+    counters = checkpointer.load(latest)
+    checkpointer.discard_newer(latest)
     if cfg.total_steps < counters["env_steps"]:
         raise ValueError(
             f"total_steps={cfg.total_steps} is below the {counters['env_steps']} env steps "

@@ -31,6 +31,7 @@ from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.loop import make_updater, replay_transform, train
 from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
 from torchrl_srl.training.validation import validate_config
@@ -138,7 +139,9 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
 
 
 def _load_dataset(collect_dir: Path, capacity: int, transform) -> TensorDictReplayBuffer:
-    latest = (collect_dir / "checkpoints" / "latest").read_text().strip()
+    latest = Checkpointer(collect_dir, {}).latest()
+    if latest is None:
+        raise FileNotFoundError(f"{collect_dir} has no checkpoint that verifies to pre-train on")
     dataset = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), transform=transform)
-    dataset.loads(collect_dir / "checkpoints" / latest / "replay_buffer")
+    dataset.loads(latest / "replay_buffer")
     return dataset
