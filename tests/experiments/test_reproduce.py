@@ -116,3 +116,24 @@ def test_a_run_starts_only_if_run_minutes_from_now_is_before_stop_by():
     assert not too_late_to_start(OmegaConf.create({"stop_by": None, "run_minutes": None}), now)
     with pytest.raises(ValueError, match=r"stop_by needs run_minutes.*got run_minutes=None"):
         too_late_to_start(OmegaConf.create({"stop_by": "23:30", "run_minutes": None}), now)
+
+
+def test_a_launch_skips_a_run_another_trainer_holds_naming_it(tmp_path):
+    run = tmp_path / "results" / "fig3-tiny" / "rl" / "track1" / "seed0"
+    hold = "import sys, time\nfrom torchrl_srl.run_lock import RunLock\n"
+    hold += "with RunLock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(120)\n"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    holder = subprocess.Popen(
+        [sys.executable, "-c", hold, str(run)], env=env, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout.readline() == "held\n"
+        grid = ("experiment=fig3", "variants=[rl]", "train_tracks=[track1]", "seeds=1")
+        launched = _reproduce(tmp_path, *grid)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert launched.returncode == 0, launched.stderr[-3000:]
+    skipped = f"skipping fig3-tiny/rl/track1/seed0: it is being trained by pid {holder.pid} on "
+    assert skipped in launched.stdout + launched.stderr
+    assert sorted(p.name for p in run.iterdir()) == ["trainer.lock"]

@@ -32,8 +32,10 @@ from torchrl_srl.experiments.grid import (
     expand_grid,
     folder_name,
 )
+from torchrl_srl.experiments.launcher_watch import LauncherWatch, mark_launcher
 from torchrl_srl.experiments.manifest import write_manifest
 from torchrl_srl.experiments.status import RunState, job_overrides, run_state
+from torchrl_srl.run_lock import RunLock, RunLocked, describe, holder_of
 
 log = logging.getLogger(__name__)
 
@@ -64,6 +66,16 @@ def _modalities(cfg: DictConfig) -> list[str] | None:
 
 #: What a job returns when ``stop_by`` leaves it too little time to start.
 NOT_STARTED = "not started"
+#: What a job returns when another trainer holds its run.
+LOCKED = "locked"
+
+
+def _trained_elsewhere(root: Path, run: RunSpec) -> bool:
+    """Whether another trainer holds ``run``'s lock now; says who, in one line."""
+    holder = holder_of(root / run.run_id)
+    if holder is not None:
+        log.info("skipping %s: it is being trained by %s", run.run_id, describe(holder))
+    return holder is not None
 
 
 def deadline(cfg: DictConfig) -> tuple[datetime.datetime, float] | None:
@@ -121,6 +133,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         track_set=cfg.track_set,
     )
     pending = [run for run in runs if run_state(root, run) is not RunState.COMPLETE]
+    pending = [run for run in pending if not _trained_elsewhere(root, run)]
     log.info(
         "%s: %d runs, %d complete, %d to launch into %s",
         folder.name,
@@ -130,6 +143,7 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
         root,
     )
     launcher = _configured_launcher(cfg, task_function)
+    mark_launcher()  # the jobs die with this process
     # Each job composes this app again: its log directory must not take a new ${now:}.
     task_overrides = [
         *HydraConfig.get().overrides.task,
@@ -163,6 +177,8 @@ def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -
             else:
                 if returned == NOT_STARTED:
                     not_started.append(run.run_id)
+                elif returned == LOCKED:
+                    log.info("run %s skipped: another trainer took it meanwhile", run.run_id)
     if not_started:
         log.info(
             "%d runs not started: they would end after stop_by=%s (run_minutes=%s): %s",
@@ -197,8 +213,14 @@ def _configured_launcher(cfg: DictConfig, task_function: Callable):
 
 
 def run_one(cfg: DictConfig, config_dir: Path) -> str:
-    """The job for ``cfg.run_id``: its recipe run, with the experiment's shared c_i. Returns
-    :data:`NOT_STARTED` where ``stop_by`` leaves the run too little time, else ``"done"``."""
+    """The job for ``cfg.run_id``: its recipe run, with the experiment's shared c_i, holding the
+    run's lock and watching the launcher (:class:`LauncherWatch`). Returns :data:`NOT_STARTED`
+    where ``stop_by`` leaves the run too little time or the launcher is gone, :data:`LOCKED`
+    where another trainer holds the run, else ``"done"``."""
+    watch = LauncherWatch()
+    if watch.launcher_gone():
+        log.info("%s not started: its launcher (pid %d) is gone", cfg.run_id, watch.launcher)
+        return NOT_STARTED
     if too_late_to_start(cfg):
         log.info("%s not started: it would end after stop_by=%s", cfg.run_id, cfg.stop_by)
         return NOT_STARTED
@@ -207,6 +229,17 @@ def run_one(cfg: DictConfig, config_dir: Path) -> str:
     if cfg.run_id not in by_id:
         raise ValueError(f"run_id {cfg.run_id!r} is not a run of this grid: {sorted(by_id)}")
     spec = by_id[cfg.run_id]
+    try:
+        # Held before job_overrides, which clears a checkpoint-less run's records.
+        with watch, RunLock(root / spec.run_id):
+            _run_job(cfg, config_dir, root, spec)
+    except RunLocked as locked:
+        log.info("%s skipped: %s", spec.run_id, locked)
+        return LOCKED
+    return "done"
+
+
+def _run_job(cfg: DictConfig, config_dir: Path, root: Path, spec: RunSpec) -> None:
     # The recipe sees the config groups this app sees (a hydra.searchpath adds budgets).
     searchpath = ",".join(f"'{p}'" for p in HydraConfig.get().searchpath)
     run_cfg = compose(
@@ -230,4 +263,3 @@ def run_one(cfg: DictConfig, config_dir: Path) -> str:
         pretrain_and_train(run_cfg, run_dir)
     else:
         train(run_cfg, run_dir)
-    return "done"

@@ -15,6 +15,7 @@ import shutil
 from pathlib import Path
 
 from torchrl_srl.experiments.grid import RunSpec
+from torchrl_srl.run_lock import LOCK_FILE
 
 #: What ``torchrl_srl.experiments.export`` writes last into a run it copies.
 EXPORTED_MARK = "best_parameters.pt"
@@ -58,7 +59,13 @@ def job_overrides(results_root: Path, spec: RunSpec) -> list[str]:
     if state is RunState.RESUMABLE:
         return [*overrides, f"resume='{run_dir}'"]
     partial = records_dir(results_root, spec)
-    if partial.exists():
+    if partial.exists() and any(path.name != LOCK_FILE for path in partial.iterdir()):
         log.info("removing %s: killed before its first checkpoint, it restarts", partial)
-        shutil.rmtree(partial)
+        for path in partial.iterdir():  # the lock stays: the job that clears it holds it
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.name != LOCK_FILE:
+                path.unlink()
+        if not any(partial.iterdir()):
+            partial.rmdir()
     return overrides

@@ -43,6 +43,7 @@ from torchrl_srl.modules import make_srl_model
 from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
 from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
+from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
 from torchrl_srl.training.collection import make_collector
 from torchrl_srl.training.env_rng import EnvGenerators
@@ -119,9 +120,17 @@ def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
 
 
 def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
-    """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
+    """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters.
+
+    The run directory is locked for the whole run (:class:`RunLock`): ``RunLocked`` names the
+    trainer that already holds it."""
     run_dir = Path(cfg.resume or run_dir)
     validate_config(cfg)
+    with RunLock(run_dir):
+        return _train(cfg, run_dir)
+
+
+def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     prepare_run_dir(cfg, run_dir)
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)

@@ -31,6 +31,7 @@ from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.loop import make_updater, replay_transform, train
 from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
@@ -40,7 +41,13 @@ log = logging.getLogger(__name__)
 
 
 def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
-    """Run the three stages; returns the final stage's counters."""
+    """Run the three stages, holding the run directory's lock; returns the final stage's
+    counters."""
+    with RunLock(run_dir):
+        return _pretrain_and_train(cfg, Path(run_dir))
+
+
+def _pretrain_and_train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     then_methods = (*METHODS.names(after_pretraining=True), "fixed")
     if cfg.method not in then_methods:
         raise ValueError(
