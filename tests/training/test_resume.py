@@ -301,3 +301,21 @@ def test_a_damaged_newest_checkpoint_is_skipped_and_the_run_resumes_bit_identica
         first.name,
         last.name,
     ]
+
+
+@pytest.mark.parametrize("recipe", ["rl_torcs", pytest.param("alt_torcs", marks=pytest.mark.slow)])
+def test_a_run_killed_before_its_first_checkpoint_starts_over_as_the_seeds_run(
+    recipe, smoke_config, tmp_path
+):
+    cfg = smoke_config(recipe, "env.modalities=[track,car]", "total_steps=400")
+    reference = tmp_path / "reference"
+    train(cfg, run_dir=reference)
+    # As if killed before its first checkpoint: records, events and config, no checkpoint.
+    killed = tmp_path / "killed"
+    shutil.copytree(reference, killed)
+    shutil.rmtree(killed / "checkpoints")
+    (killed / "model.pt").unlink()
+
+    train(OmegaConf.merge(cfg, {"resume": str(killed)}), killed)
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        assert _records(killed, name) == _records(reference, name), name

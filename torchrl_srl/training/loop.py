@@ -185,8 +185,10 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         replay_buffer=replay_buffer,
         include_replay_buffer=cfg.checkpoint.include_replay_buffer,
     )
-    if cfg.resume:
-        counters.update(_restore(checkpointer, cfg, run_dir))
+    # Empty when the run starts over: then it goes on exactly as a fresh run of its seed.
+    restored = _restore(checkpointer, cfg, run_dir) if cfg.resume else {}
+    counters.update(restored)
+    if restored:
         log.info("resumed at %d env steps, %d updates", counters["env_steps"], updater.num_updates)
     # Events of an earlier process after the checkpoint are hidden: this one logs them again.
     logger = ResumableTensorboardLogger(
@@ -205,7 +207,7 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         device=cfg.device,
     )
-    if cfg.resume:
+    if restored:
         set_rng_state(rng_before_collector)
     env_rngs.collector_started()
     progress = Progress(
