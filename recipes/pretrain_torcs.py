@@ -8,13 +8,13 @@ python recipes/pretrain_torcs.py method=rl budget=smoke
 import hydra
 from omegaconf import DictConfig
 
-from torchrl_srl.training.pretraining import pretrain_and_train
+from torchrl_srl.training.pretraining import check_pretraining, pretrain_and_train
 from torchrl_srl.training.recipe import run_recipe
 
 
 @hydra.main(config_path="config", config_name="pretrain_torcs", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    run_recipe(cfg, pretrain_and_train)
+    run_recipe(cfg, pretrain_and_train, check_pretraining)
 
 
 if __name__ == "__main__":

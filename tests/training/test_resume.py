@@ -144,6 +144,10 @@ def test_resume_keeps_the_saved_config_and_applies_the_overrides_it_allows(tmp_p
         (["rl.gamma=0.5"], "resume cannot change rl.gamma: the run has 0.95, got 0.5"),
         (["budget=full"], "resume cannot change buffer.capacity: the run has 2000, got 20000"),
         (["+extra=1"], "resume cannot change extra: the run has no such key, got 1"),
+        # What the evaluations measure is the experiment, too.
+        (["eval.steps=7"], "resume cannot change eval.steps: the run has 50, got 7"),
+        (["eval.interval_steps=100"], "resume cannot change eval.interval_steps: the run has"),
+        (["eval.epsilon=0.5"], "resume cannot change eval.epsilon: the run has 0.05, got 0.5"),
         (["~rl.gamma"], "resume cannot delete rl.gamma"),
     ],
 )
@@ -172,6 +176,14 @@ def test_resume_refuses_a_run_dir_other_than_the_resumed_one(tmp_path):
     cfg = resumed_config(load_config("rl_torcs", *overrides), overrides)
     with pytest.raises(ValueError, match="differs from resume"):
         check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+
+
+def test_a_damaged_record_stops_the_resume_naming_its_file_and_line(tmp_path):
+    lines = [json.dumps({"env_steps": s}) for s in (100, 200)]
+    (tmp_path / "eval.jsonl").write_text(f'{lines[0]}\n{{"env_st garbage\n{lines[1]}\n')
+    with pytest.raises(ValueError, match=r"eval.jsonl, line 2: a damaged record"):
+        trim_records(tmp_path, 300)
+    assert (tmp_path / "eval.jsonl").read_text().count("\n") == 3  # left as it was
 
 
 def test_trimming_drops_records_after_the_checkpoint_and_a_half_written_line(tmp_path):

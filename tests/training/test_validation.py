@@ -8,7 +8,12 @@ from torchrl_srl.training.validation import validate_config
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("rl.gamma=2.0", "rl.gamma=2.0: expected a number in [0, 1]"),
+        ("rl.gamma=2.0", "rl.gamma=2.0: expected a number in [0, 1)"),
+        ("rl.gamma=1.0", "rl.gamma=1.0: expected a number in [0, 1)"),
+        ("optim.betas=[0.9,1.0]", "optim.betas=[0.9, 1.0]: expected two numbers in [0, 1)"),
+        ("env.train_track=track9", "env.train_track: unknown track 'track9': expected one of"),
+        ("srl.terms=[slowness,foo]", "unknown SRL term in srl.terms 'foo': expected one of"),
+        ("init.model=/nonexistent.pt", "init.model='/nonexistent.pt': no such file"),
         ("model.embedding_dim=0", "model.embedding_dim=0: expected a positive int"),
         ("srl.probe=[nonsense]", "srl.probe=['nonsense']: expected terms of srl.terms"),
         ("buffer.capacity=10", "buffer.capacity (10) must be >= buffer.min_size (64)"),

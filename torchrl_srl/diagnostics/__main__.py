@@ -10,6 +10,7 @@ import argparse
 import json
 
 from torchrl_srl.diagnostics.saved import PARAMETERS, diagnose_run
+from torchrl_srl.errors import input_errors
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -41,4 +42,5 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with input_errors():  # a bad argument or input file: one short message
+        main()

@@ -21,6 +21,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from torchrl_srl.diagnostics.saved import PARAMETERS, evaluate_run
+from torchrl_srl.errors import input_errors
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -59,4 +60,5 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with input_errors():  # a bad argument or input file: one short message
+        main()

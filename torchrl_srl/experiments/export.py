@@ -24,8 +24,10 @@ from pathlib import Path
 
 import torch
 
+from torchrl_srl.errors import input_errors
 from torchrl_srl.experiments.manifest import MANIFEST, read_manifest
 from torchrl_srl.experiments.status import EXPORTED_MARK
+from torchrl_srl.jsonl import read_records
 from torchrl_srl.training.checkpoint import Checkpointer
 
 RECORDS = ("config.yaml", "episodes.jsonl", "eval.jsonl")
@@ -55,7 +57,7 @@ def relocate_records(dest: Path, name: str) -> None:
     for record in RECORDS:
         path = dest / record
         if record.endswith(".jsonl"):
-            lines = [json.loads(line) for line in path.read_text().splitlines()]
+            lines = read_records(path)
             text = "".join(
                 json.dumps(line | {"run": name} if "run" in line else line) + "\n" for line in lines
             )
@@ -97,4 +99,5 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with input_errors():  # a bad argument or input file: one short message
+        main()

@@ -24,6 +24,7 @@ from hydra.types import HydraContext
 from hydra.utils import to_absolute_path
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_srl.errors import input_errors, refuse_undeclared_keys
 from torchrl_srl.experiments.coefs import load_coefs_table, with_shared_coefs
 from torchrl_srl.experiments.grid import (
     DATASET_ID,
@@ -119,8 +120,11 @@ def too_late_to_start(cfg: DictConfig, now: datetime.datetime | None = None) -> 
 
 def launch_pending(cfg: DictConfig, task_function: Callable, config_dir: Path) -> None:
     """Launch every run of the grid that is not complete; raises naming the runs that failed."""
-    deadline(cfg)  # a bad stop_by or run_minutes fails before anything is written
-    root, budget, runs = grid_of(cfg, config_dir)
+    hydra = HydraConfig.get()
+    with input_errors():  # a bad argument fails in a few lines, before anything is written
+        refuse_undeclared_keys(hydra.job.config_name, list(hydra.overrides.task))
+        deadline(cfg)
+        root, budget, runs = grid_of(cfg, config_dir)
     folder = root / folder_name(cfg.experiment.name, budget, cfg.track_set)
     write_manifest(
         folder,

@@ -10,13 +10,13 @@ the paper's scale).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
 from torchrl_srl.experiments.manifest import read_manifest, relaunch_command
+from torchrl_srl.jsonl import read_records
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
     if not all(path.exists() for path in paths):
         return None
     config = OmegaConf.load(paths[0])
-    evaluations = tuple(_read_jsonl(paths[2]))
+    evaluations = tuple(read_records(paths[2]))
     if not any(e["env_steps"] >= config.total_steps for e in evaluations):
         return None
     return RunRecords(
@@ -124,10 +124,6 @@ def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
         total_steps=config.total_steps,
         eval_interval_steps=config.eval.interval_steps,
         test_tracks=tuple(config.env.test_tracks),
-        episodes=tuple(_read_jsonl(paths[1])),
+        episodes=tuple(read_records(paths[1])),
         evaluations=evaluations,
     )
-
-
-def _read_jsonl(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

@@ -73,6 +73,24 @@ ENV_BACKENDS.register("procedural", make_procedural_env)
 ENV_BACKENDS.register("torcs", make_torcs_env)
 
 
+def check_track(backend: str, track: str) -> None:
+    """``ValueError`` naming the accepted tracks unless ``backend`` has ``track``; builds nothing."""
+    ENV_BACKENDS.get(backend, what="env.backend")
+    if backend == "procedural":
+        from torchrl_srl.envs.procedural.track import check_track_name
+
+        check_track_name(track)
+    elif backend == "torcs":
+        from torchrl_srl.envs.torcs.paths import TorcsNotInstalledError, load_install
+        from torchrl_srl.envs.torcs.process import track_category
+
+        try:
+            install = load_install()
+        except TorcsNotInstalledError as err:
+            raise ValueError(f"env.backend='torcs': {err}") from None
+        track_category(install, track)
+
+
 def make_env(
     backend: str,
     track: str,

@@ -33,8 +33,15 @@ from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients
 from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer
+from torchrl_srl.training.factory import check_track
 from torchrl_srl.training.loop import make_updater, replay_transform, train
-from torchrl_srl.training.resume import CONFIG_FILE, prepare_run_dir
+from torchrl_srl.training.resume import (
+    CONFIG_FILE,
+    check_records,
+    check_resumable,
+    prepare_run_dir,
+    saved_config,
+)
 from torchrl_srl.training.validation import validate_config
 
 log = logging.getLogger(__name__)
@@ -47,7 +54,8 @@ def pretrain_and_train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         return _pretrain_and_train(cfg, Path(run_dir))
 
 
-def _pretrain_and_train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+def check_pretraining(cfg: DictConfig, run_dir: Path) -> None:
+    """What the three stages check before the first builds anything (and a resume's changes)."""
     then_methods = (*METHODS.names(after_pretraining=True), "fixed")
     if cfg.method not in then_methods:
         raise ValueError(
@@ -59,15 +67,31 @@ def _pretrain_and_train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
             f"pretrain.track {cfg.pretrain.track!r} must be a separate track, not one of the "
             f"training/test tracks {[cfg.env.train_track, *cfg.env.test_tracks]}"
         )
-    run_dir = Path(run_dir)
-    online = OmegaConf.merge(
+    try:
+        check_track(cfg.env.backend, cfg.pretrain.track)
+    except ValueError as err:
+        raise ValueError(f"pretrain.track: {err}") from None
+    validate_config(_online(cfg))  # fail before the first stage, not after it
+    if cfg.resume:
+        check_resumable(saved_config(run_dir), cfg)
+        for stage in ("collect", "train"):
+            check_records(run_dir / stage)
+
+
+def _online(cfg: DictConfig) -> DictConfig:
+    """Stage 3's config (before it knows the pre-trained model)."""
+    return OmegaConf.merge(
         cfg,
         {
             "method": "rl" if cfg.method == "fixed" else cfg.method,
             "init": {"fixed_representation": cfg.method == "fixed"},
         },
     )
-    validate_config(online)  # fail before the first stage, not after it
+
+
+def _pretrain_and_train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+    check_pretraining(cfg, run_dir)
+    online = _online(cfg)
     prepare_run_dir(cfg, run_dir)
 
     # 1. The fixed dataset: what an rl controller experiences on the pre-training track.

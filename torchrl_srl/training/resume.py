@@ -10,7 +10,6 @@ moment the records hold each episode and evaluation once.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -20,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 from torchrl.record.loggers import TensorboardLogger
 
+from torchrl_srl.jsonl import numbered_records, read_records
 from torchrl_srl.training.checkpoint import atomic_write_text
 
 #: Settings a resume may change: they leave the experiment as it was.
@@ -100,20 +100,24 @@ def resumed_config(
     return merged
 
 
+def check_records(run_dir: str | os.PathLike) -> None:
+    """``ValueError`` naming the file and line of a damaged record of the run."""
+    for name in RECORD_FILES:
+        path = Path(run_dir) / name
+        if path.exists():
+            read_records(path)
+
+
 def trim_records(run_dir: str | os.PathLike, step: int) -> None:
-    """Drop the records written after env step ``step`` (and a half-written last line)."""
+    """Drop the records written after env step ``step`` (and a half-written last line); a
+    damaged record elsewhere raises ``ValueError`` naming its file and line."""
     for name in RECORD_FILES:
         path = Path(run_dir) / name
         if not path.exists():
             continue
-        kept = []
-        for line in path.read_text().splitlines():
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:  # the line a kill cut short
-                continue
-            if record["env_steps"] <= step:
-                kept.append(line + "\n")
+        kept = [
+            line + "\n" for line, record in numbered_records(path) if record["env_steps"] <= step
+        ]
         atomic_write_text(path, "".join(kept))
 
 

@@ -4,6 +4,8 @@ value and what is expected, before anything is built or collected."""
 from __future__ import annotations
 
 import math
+import zipfile
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -11,6 +13,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from torchrl_srl.envs.constants import IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.methods.registry import METHODS
+from torchrl_srl.objectives.registry import SRL_TERMS
+from torchrl_srl.training.factory import check_track
 
 
 def validate_config(cfg: DictConfig) -> None:
@@ -63,10 +67,14 @@ def validate_config(cfg: DictConfig) -> None:
         "env.grace_period_s",
     ):
         _expect(cfg, key, _is_number(_get(cfg, key)) and _get(cfg, key) > 0, "a positive number")
-    for key in ("rl.gamma", "rl.epsilon", "eval.epsilon"):
+    for key in ("rl.epsilon", "eval.epsilon"):
         _expect(
             cfg, key, _is_number(_get(cfg, key)) and 0 <= _get(cfg, key) <= 1, "a number in [0, 1]"
         )
+    # Eq. (2)'s discounted return must stay finite on the continuing task a lap is (an episode
+    # ends only by failure or truncation, which bootstraps): gamma = 1 sums without bound.
+    gamma = cfg.rl.gamma
+    _expect(cfg, "rl.gamma", _is_number(gamma) and 0 <= gamma < 1, "a number in [0, 1)")
     _expect(
         cfg, "srl.srl_coef", _is_number(cfg.srl.srl_coef) and cfg.srl.srl_coef >= 0, "a number >= 0"
     )
@@ -117,11 +125,34 @@ def validate_config(cfg: DictConfig) -> None:
         raise ValueError(
             f"method {cfg.method!r} acts in {wanted} actions, got env.actions={actions!r}"
         )
+    for name in cfg.srl.terms:
+        SRL_TERMS.get(name, what="SRL term in srl.terms")
+    for key in ("env.train_track", "env.test_tracks"):
+        tracks = _get(cfg, key)
+        for track in tracks if OmegaConf.is_list(tracks) else [tracks]:
+            try:
+                check_track(cfg.env.backend, track)
+            except ValueError as err:
+                raise ValueError(f"{key}: {err}") from None
+    _check_paths(cfg)
     if cfg.env.train_track in cfg.env.test_tracks:
         raise ValueError(
             f"env.train_track {cfg.env.train_track!r} is also in env.test_tracks "
             f"{list(cfg.env.test_tracks)}: the protocol tests on tracks the agent never saw"
         )
+
+
+def _check_paths(cfg: DictConfig) -> None:
+    for key in ("run_dir", "resume"):
+        path = cfg.get(key)
+        if path is not None and Path(path).exists() and not Path(path).is_dir():
+            raise ValueError(f"{key}={path!r} is a file: expected a run directory")
+    model = cfg.init.model
+    if model is not None:
+        if not Path(model).is_file():
+            raise ValueError(f"init.model={model!r}: no such file (expected a model's .pt)")
+        if not zipfile.is_zipfile(model):  # torch.save's format
+            raise ValueError(f"init.model={model!r} is not a file torch.save wrote")
 
 
 def _check_device(name: Any) -> None:

@@ -630,10 +630,16 @@ def make_layout(name: str) -> TrackLayout:
         return load_torcs_layout(torcs_track_path(name.removeprefix("torcs:")))
     if name.endswith(".xml"):
         return load_torcs_layout(name)
-    raise ValueError(
-        f"unknown track {name!r}: expected one of {TRACK_NAMES}, 'torcs:<name>' (Debian's "
-        "torcs-data) or a path to a TORCS track .xml"
-    )
+    check_track_name(name)
+
+
+def check_track_name(name: str) -> None:
+    """``ValueError`` naming what :func:`make_layout` accepts, unless it accepts ``name``."""
+    if name not in TRACK_SPECS and not name.startswith("torcs:") and not name.endswith(".xml"):
+        raise ValueError(
+            f"unknown track {name!r}: expected one of {TRACK_NAMES}, 'torcs:<name>' (Debian's "
+            "torcs-data) or a path to a TORCS track .xml"
+        )
 
 
 def make_track(track: str | TrackLayout | Track, device: torch.device | str | None = None) -> Track:

@@ -1,0 +1,62 @@
+"""Bad inputs to the commands end in a short message, with nothing built or left behind."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from torchrl_srl.errors import TRACEBACK_ENV
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _recipe(tmp_path, *args, **env):
+    command = [sys.executable, str(ROOT / "recipes" / "rl_torcs.py"), "budget=smoke", *args]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), **env}
+    return subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+
+
+@pytest.mark.parametrize(
+    ("argument", "message"),
+    [
+        ("env.train_track=track9", "env.train_track: unknown track 'track9': expected one of"),
+        ("+optim.weight_decay=0.1", "declares no 'optim.weight_decay', so nothing would read it"),
+        pytest.param(
+            "rl.gamma=1.5", "rl.gamma=1.5: expected a number in [0, 1)", marks=pytest.mark.slow
+        ),
+        pytest.param(
+            "srl.terms=[slowness,foo]",
+            "unknown SRL term in srl.terms 'foo'",
+            marks=pytest.mark.slow,
+        ),
+        pytest.param(
+            "init.model=notes.txt",
+            "init.model='notes.txt' is not a file torch.save wrote",
+            marks=pytest.mark.slow,
+        ),
+        pytest.param(
+            "resume=/nonexistent", "resume='/nonexistent': no config.yaml", marks=pytest.mark.slow
+        ),
+    ],
+)
+def test_a_bad_recipe_argument_is_a_short_message_leaving_no_run_directory(
+    tmp_path, argument, message
+):
+    (tmp_path / "notes.txt").write_text("not a model")
+    result = _recipe(tmp_path, f"run_dir={tmp_path / 'run'}", argument)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) <= 3 and message in lines[0], result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_the_switch_brings_the_traceback_back(tmp_path):
+    result = _recipe(tmp_path, "rl.gamma=1.5", **{TRACEBACK_ENV: "1"})
+    assert result.returncode != 0
+    assert (
+        "Traceback" in result.stderr
+        and "rl.gamma=1.5: expected a number in [0, 1)" in result.stderr
+    )
