@@ -131,3 +131,12 @@ def test_knn_mse_does_not_depend_on_the_chunk_size(truth):
 def test_bad_inputs_are_refused_naming_the_value(call, named):
     with pytest.raises(ValueError, match=named):
         call()
+
+
+def test_probe_r2_measures_the_scored_states_variance_about_their_own_mean():
+    # Constant embedding: the probe predicts the fitting states' mean truth, 0.
+    probe = LinearProbe(torch.zeros(4, 1), torch.tensor([[-1.0], [1.0], [-1.0], [1.0]]))
+    # Scored states with mean 3: SSE = 2^2 + 4^2 = 20, SST about their own mean = 2, so
+    # R^2 = 1 - 20 / 2 = -9 (about the fitting states' mean it would read 1 - 20 / 20 = 0).
+    r2 = probe.r2(torch.zeros(2, 1), torch.tensor([[2.0], [4.0]]))
+    assert r2.item() == pytest.approx(-9.0)
