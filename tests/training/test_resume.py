@@ -1,4 +1,5 @@
 import json
+import logging
 import os
 import shutil
 import signal
@@ -143,6 +144,10 @@ def test_resume_keeps_the_saved_config_and_applies_the_overrides_it_allows(tmp_p
         (["rl.gamma=0.5"], "resume cannot change rl.gamma: the run has 0.95, got 0.5"),
         (["budget=full"], "resume cannot change buffer.capacity: the run has 2000, got 20000"),
         (["+extra=1"], "resume cannot change extra: the run has no such key, got 1"),
+        # What the evaluations measure is the experiment, too.
+        (["eval.steps=7"], "resume cannot change eval.steps: the run has 50, got 7"),
+        (["eval.interval_steps=100"], "resume cannot change eval.interval_steps: the run has"),
+        (["eval.epsilon=0.5"], "resume cannot change eval.epsilon: the run has 0.05, got 0.5"),
         (["~rl.gamma"], "resume cannot delete rl.gamma"),
     ],
 )
@@ -171,6 +176,14 @@ def test_resume_refuses_a_run_dir_other_than_the_resumed_one(tmp_path):
     cfg = resumed_config(load_config("rl_torcs", *overrides), overrides)
     with pytest.raises(ValueError, match="differs from resume"):
         check_resumable(OmegaConf.load(run_dir / "config.yaml"), cfg)
+
+
+def test_a_damaged_record_stops_the_resume_naming_its_file_and_line(tmp_path):
+    lines = [json.dumps({"env_steps": s}) for s in (100, 200)]
+    (tmp_path / "eval.jsonl").write_text(f'{lines[0]}\n{{"env_st garbage\n{lines[1]}\n')
+    with pytest.raises(ValueError, match=r"eval.jsonl, line 2: a damaged record"):
+        trim_records(tmp_path, 300)
+    assert (tmp_path / "eval.jsonl").read_text().count("\n") == 3  # left as it was
 
 
 def test_trimming_drops_records_after_the_checkpoint_and_a_half_written_line(tmp_path):
@@ -273,3 +286,48 @@ def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(recipe, smoke_co
         assert torch.equal(resumed["updater"]["model"][name], value), name
     assert torch.equal(resumed["rng"]["torch"], expected["rng"]["torch"])
     assert (cut / "model.pt").exists()
+
+
+def test_a_damaged_newest_checkpoint_is_skipped_and_the_run_resumes_bit_identically(
+    smoke_config, tmp_path, caplog
+):
+    cfg = smoke_config("rl_torcs", "env.modalities=[track,car]", "total_steps=550")
+    reference = tmp_path / "reference"
+    train(cfg, run_dir=reference)
+    # As if the disk cut the newest checkpoint's replay short and garbled the pointer.
+    damaged = tmp_path / "damaged"
+    shutil.copytree(reference, damaged)
+    first, last = sorted((damaged / "checkpoints").glob("step_*"))
+    memmap = max((last / "replay_buffer").rglob("*.memmap"), key=lambda p: p.stat().st_size)
+    memmap.write_bytes(memmap.read_bytes()[:1000])
+    (damaged / "checkpoints" / "latest").write_text("garbage")
+
+    with caplog.at_level(logging.INFO):
+        train(OmegaConf.merge(cfg, {"resume": str(damaged)}), damaged)
+    step = int(first.name.removeprefix("step_"))
+    assert f"skipping checkpoint {last}: " in caplog.text
+    assert f"resumed at {step} env steps" in caplog.text
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        assert _records(damaged, name) == _records(reference, name), name
+    assert sorted(p.name for p in (damaged / "checkpoints").glob("step_*")) == [
+        first.name,
+        last.name,
+    ]
+
+
+@pytest.mark.parametrize("recipe", ["rl_torcs", pytest.param("alt_torcs", marks=pytest.mark.slow)])
+def test_a_run_killed_before_its_first_checkpoint_starts_over_as_the_seeds_run(
+    recipe, smoke_config, tmp_path
+):
+    cfg = smoke_config(recipe, "env.modalities=[track,car]", "total_steps=400")
+    reference = tmp_path / "reference"
+    train(cfg, run_dir=reference)
+    # As if killed before its first checkpoint: records, events and config, no checkpoint.
+    killed = tmp_path / "killed"
+    shutil.copytree(reference, killed)
+    shutil.rmtree(killed / "checkpoints")
+    (killed / "model.pt").unlink()
+
+    train(OmegaConf.merge(cfg, {"resume": str(killed)}), killed)
+    for name in ("episodes.jsonl", "eval.jsonl"):
+        assert _records(killed, name) == _records(reference, name), name

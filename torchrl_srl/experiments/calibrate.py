@@ -27,6 +27,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
+from torchrl_srl.errors import input_errors
 from torchrl_srl.experiments.coefs import table_name
 from torchrl_srl.experiments.grid import DEFAULT_TRACKS, track_pool
 from torchrl_srl.training.checkpoint import Checkpointer
@@ -126,6 +127,8 @@ def main(argv: list[str] | None = None) -> None:
     overrides = list(args.overrides)
     if modalities is not None:
         overrides.insert(0, f"env.modalities=[{','.join(modalities)}]")
+    with input_errors():  # an unknown track set or override: one short message
+        track_pool(args.config_dir, args.tracks)
     values = calibrated_values(args.config_dir, overrides, args.seeds, args.tracks)
     path = args.config_dir / "coefs" / f"{name}.yaml"
     command = " ".join(

@@ -43,6 +43,7 @@ from torchrl_srl.modules import make_srl_model
 from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
 from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
 from torchrl_srl.objectives import calibrate_coefficients, supported_terms
+from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
 from torchrl_srl.training.collection import make_collector
 from torchrl_srl.training.env_rng import EnvGenerators
@@ -119,9 +120,17 @@ def _episode_records(batch, env_steps: int) -> list[dict[str, float]]:
 
 
 def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
-    """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters."""
+    """Run (or, with ``cfg.resume``, continue) one training run; returns its final counters.
+
+    The run directory is locked for the whole run (:class:`RunLock`): ``RunLocked`` names the
+    trainer that already holds it."""
     run_dir = Path(cfg.resume or run_dir)
     validate_config(cfg)
+    with RunLock(run_dir):
+        return _train(cfg, run_dir)
+
+
+def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     prepare_run_dir(cfg, run_dir)
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
@@ -176,8 +185,10 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         replay_buffer=replay_buffer,
         include_replay_buffer=cfg.checkpoint.include_replay_buffer,
     )
-    if cfg.resume:
-        counters.update(_restore(checkpointer, cfg, run_dir))
+    # Empty when the run starts over: then it goes on exactly as a fresh run of its seed.
+    restored = _restore(checkpointer, cfg, run_dir) if cfg.resume else {}
+    counters.update(restored)
+    if restored:
         log.info("resumed at %d env steps, %d updates", counters["env_steps"], updater.num_updates)
     # Events of an earlier process after the checkpoint are hidden: this one logs them again.
     logger = ResumableTensorboardLogger(
@@ -196,7 +207,7 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         device=cfg.device,
     )
-    if cfg.resume:
+    if restored:
         set_rng_state(rng_before_collector)
     env_rngs.collector_started()
     progress = Progress(
@@ -287,12 +298,17 @@ def train(cfg: DictConfig, run_dir: str | Path) -> dict[str, Any]:
 
 
 def _restore(checkpointer: Checkpointer, cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
-    """Load the latest checkpoint (if any) and cut the records back to it; its counters."""
-    if checkpointer.latest() is None:
-        log.warning("%s has no checkpoint yet: the run starts over", run_dir)
+    """Load the newest checkpoint that verifies and cut the records (and the newer checkpoints,
+    damaged) back to it; its counters. With none, the run starts over: no records, no counters."""
+    latest = checkpointer.latest()
+    if latest is None:
+        log.warning("%s has no checkpoint that verifies: the run starts over", run_dir)
+        checkpointer.discard_newer(None)
         trim_records(run_dir, 0)
+        (run_dir / "model.pt").unlink(missing_ok=True)
         return {}
-    counters = checkpointer.load()
+    counters = checkpointer.load(latest)
+    checkpointer.discard_newer(latest)
     if cfg.total_steps < counters["env_steps"]:
         raise ValueError(
             f"total_steps={cfg.total_steps} is below the {counters['env_steps']} env steps "
