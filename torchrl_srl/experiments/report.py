@@ -241,7 +241,7 @@ def _claim(entry, matrices: dict) -> dict:
     return {"claim": entry.claim, "verdict": overall, "checks": checks}
 
 
-def _claim_lines(claim: dict) -> list[str]:
+def claim_lines(claim: dict) -> list[str]:
     counts: dict[str, int] = defaultdict(int)
     for check in claim["checks"]:
         counts[check["verdict"]] += 1
@@ -405,7 +405,7 @@ def _claims_section(summary: dict) -> list[str]:
         "",
     ]
     for claim in summary["claims"]:
-        lines += _claim_lines(claim)
+        lines += claim_lines(claim)
     return [*lines, ""]
 
 
