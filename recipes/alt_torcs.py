@@ -11,6 +11,7 @@
 import hydra
 from omegaconf import DictConfig
 
+from torchrl_srl.errors import run_main
 from torchrl_srl.training.recipe import run_recipe
 
 
@@ -20,4 +21,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)  # a directory argument naming a file: one short message

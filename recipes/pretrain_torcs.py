@@ -8,6 +8,7 @@ python recipes/pretrain_torcs.py method=rl budget=smoke
 import hydra
 from omegaconf import DictConfig
 
+from torchrl_srl.errors import run_main
 from torchrl_srl.training.pretraining import check_pretraining, pretrain_and_train
 from torchrl_srl.training.recipe import run_recipe
 
@@ -18,4 +19,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)  # a directory argument naming a file: one short message

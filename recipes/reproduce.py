@@ -17,6 +17,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from torchrl_srl.errors import run_main
 from torchrl_srl.experiments.launch import launch_pending, run_one
 
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
@@ -32,4 +33,4 @@ def reproduce(cfg: DictConfig) -> str | None:
 main = hydra.main(config_path="config", config_name="reproduce", version_base="1.3")(reproduce)
 
 if __name__ == "__main__":
-    main()
+    run_main(main)  # a directory argument naming a file: one short message

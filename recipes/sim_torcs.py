@@ -8,6 +8,7 @@ python recipes/sim_torcs.py budget=smoke
 import hydra
 from omegaconf import DictConfig
 
+from torchrl_srl.errors import run_main
 from torchrl_srl.training.recipe import run_recipe
 
 
@@ -17,4 +18,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)  # a directory argument naming a file: one short message

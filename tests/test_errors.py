@@ -72,3 +72,17 @@ def test_an_added_config_group_is_declared_by_its_file_an_added_key_is_not():
         refuse_undeclared_keys("alt_torcs", ["+coefs=torcs_track_car", "seed=1"])  # a table
         with pytest.raises(ValueError, match=r"declares no 'optim\.weight_decay'"):
             refuse_undeclared_keys("alt_torcs", ["+optim.weight_decay=0.1"])
+
+
+@pytest.mark.parametrize(
+    ("script", "key"), [("rl_torcs.py", "run_dir"), ("reproduce.py", "results_root")]
+)
+def test_a_directory_argument_naming_a_file_is_a_short_message(tmp_path, script, key):
+    (tmp_path / "notes.txt").write_text("a file")
+    command = [sys.executable, str(ROOT / "recipes" / script), f"{key}={tmp_path / 'notes.txt'}"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    result = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) <= 3 and "is a file: expected a directory" in lines[0], result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]

@@ -10,7 +10,8 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from pathlib import Path
 
 #: Set to 1 to see an input error's traceback.
 TRACEBACK_ENV = "TORCHRL_SRL_TRACEBACK"
@@ -68,3 +69,24 @@ def refuse_undeclared_keys(config_name: str, overrides: list[str]) -> None:
 
 
 _UNDECLARED = object()
+
+
+#: Command-line keys that name a directory (a run's, or a grid's results root).
+DIRECTORY_KEYS = ("run_dir", "resume", "results_root")
+
+
+def refuse_files_as_directories(arguments: list[str]) -> None:
+    """``ValueError`` for a ``run_dir=``, ``resume=`` or ``results_root=`` argument that names
+    an existing file: Hydra would make its output directory there before any check of ours."""
+    for argument in arguments:
+        key, _, value = argument.partition("=")
+        value = value.strip("'\"")
+        if key.lstrip("+") in DIRECTORY_KEYS and value and Path(value).is_file():
+            raise ValueError(f"{key}={value!r} is a file: expected a directory (or one to create)")
+
+
+def run_main(main: Callable[[], None]) -> None:
+    """A command's Hydra ``main``, after the checks Hydra's start-up would come before."""
+    with input_errors():
+        refuse_files_as_directories(sys.argv[1:])
+    main()
