@@ -42,8 +42,17 @@ srl:
           inverse_dynamics, forward_dynamics]
   probe: []              # terms whose heads train without shaping the encoder (diagnostics)
   # c_i of eq. (9)/(10): "auto" calibrates them at the first update so the gradient 2-norms
-  # w.r.t. the embedding are of the same order (§III-A); or give a mapping term -> value.
+  # w.r.t. the embedding are of the same order (§III-A); or give a mapping term -> value;
+  # "dynamic" calibrates as auto and then keeps the rule while learning (§V's future work,
+  # torchrl_srl/objectives/dynamic.py).
   coefs: auto
+  dynamic:
+    # ours: updates between two measurements of the terms' embedding-gradient norms; one
+    # measurement costs about one update, so 100 keeps the cost near 1% of the updates.
+    refresh_updates: 100
+    # ours: updates the moving averages of the norms span (20 measurements): a single batch's
+    # norms are noisy, while the balance should follow learning over thousands of updates.
+    horizon_updates: 2000
   # Set by a grid launch: the shared c_i table's name and sha256 (experiments/coefs.py).
   coefs_table: null
   srl_coef: 0.5          # c_SRL, §V: 0.5 for both sim and alt

@@ -221,3 +221,11 @@ def test_augment_shifts_its_own_runs_pixels_and_shares_fig3s_rl_and_alt(tmp_path
     assert len(own) == 2 * 4 * 2 and all("buffer.random_shift=4" in r.overrides for r in own)
     assert {r.recipe for r in own} == {"rl_torcs", "alt_torcs"}
     assert all(r.run_id in fig3 for r in runs if r.variant in ("rl", "alt"))
+
+
+def test_the_dynamic_experiment_scales_sim_and_alt_dynamically_beside_fig3s_runs(tmp_path):
+    runs = _grid("dynamic", tmp_path)
+    own = [r for r in runs if r.variant.endswith("_dynamic")]
+    assert len(own) == 2 * 4 * 2 and all("srl.coefs=dynamic" in r.overrides for r in own)
+    shared = [r for r in runs if r.variant in ("sim", "alt")]
+    assert {r.run_id.split("/")[0] for r in shared} == {"fig3-short"}

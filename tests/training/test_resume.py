@@ -254,16 +254,23 @@ def test_a_pretraining_run_resumes_its_stages_in_their_directories(smoke_config,
 
 
 @pytest.mark.parametrize(
-    "recipe",
+    ("recipe", "extra"),
     [
-        "rl_torcs",
-        pytest.param("alt_torcs", marks=pytest.mark.slow),
-        pytest.param("sim_torcs", marks=pytest.mark.slow),
+        ("rl_torcs", []),
+        pytest.param("alt_torcs", [], marks=pytest.mark.slow),
+        pytest.param("sim_torcs", [], marks=pytest.mark.slow),
+        # The dynamic c_i go on from the checkpoint's averages, not from a new calibration.
+        (
+            "sim_torcs",
+            ["srl.coefs=dynamic", "srl.dynamic.refresh_updates=4", "srl.dynamic.horizon_updates=8"],
+        ),
     ],
 )
-def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(recipe, smoke_config, tmp_path):
+def test_a_run_cut_back_to_a_checkpoint_resumes_bit_identically(
+    recipe, extra, smoke_config, tmp_path
+):
     # Checkpoints at the first chunk past 300 steps and at the end (both kept).
-    cfg = smoke_config(recipe, "env.modalities=[track,car]", "total_steps=550")
+    cfg = smoke_config(recipe, "env.modalities=[track,car]", "total_steps=550", *extra)
     reference = tmp_path / "reference"
     train(cfg, run_dir=reference)
     # As if killed after the checkpoint: its records and TensorBoard events go on past it.

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import torch
 from tensordict import TensorDictBase
 
-from torchrl_srl.objectives import SRLLoss, sum_losses
+from torchrl_srl.objectives import DynamicLossScaling, SRLLoss, sum_losses
 from torchrl_srl.registry import Registry
 
 log = logging.getLogger(__name__)
@@ -88,7 +88,37 @@ class BaseUpdater:
         self.num_updates = 0  # gradient steps taken, all phases
         self.compile = compile
         self.compile_s = 0.0  # seconds spent compiling (first calls of the compiled losses)
+        #: ``srl.coefs=dynamic``: re-measures the c_i while learning (:meth:`scale_dynamically`)
+        self.dynamic: DynamicLossScaling | None = None
         self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
+
+    def scale_dynamically(
+        self, *, refresh_every: int, horizon: int, loss: SRLLoss | None = None
+    ) -> DynamicLossScaling:
+        """Keep the c_i at the paper's rule while learning (``srl.coefs=dynamic``): measured on
+        ``loss`` (default ``sim_loss``: the SRL terms and the RL term, the reference) every
+        ``refresh_every`` updates that step on SRL terms, averaged over ``horizon`` updates,
+        set on every composition (:meth:`set_coefs`)."""
+        self.dynamic = DynamicLossScaling(
+            loss if loss is not None else self.sim_loss,
+            refresh_every=refresh_every,
+            horizon=horizon,
+            apply=self.set_coefs,
+        )
+        return self.dynamic
+
+    def dynamic_state(self) -> dict:
+        """The dynamic scaling's averages for a checkpoint (nothing with fixed c_i)."""
+        return {} if self.dynamic is None else {"dynamic": self.dynamic.state_dict()}
+
+    def load_dynamic_state(self, state: dict) -> None:
+        if self.dynamic is not None:
+            if "dynamic" not in state:
+                raise ValueError(
+                    "srl.coefs=dynamic, but the checkpoint holds no dynamic scaling (it was "
+                    "made with fixed c_i)"
+                )
+            self.dynamic.load_state_dict(state["dynamic"])
 
     def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
         """``num_experiences`` from replay, with the rewards the losses learn from."""
@@ -114,6 +144,11 @@ class BaseUpdater:
     def step(self, loss_module: SRLLoss, batch: TensorDictBase, metrics: dict) -> None:
         """One optimiser step on the sum of ``loss_module``'s ``loss*`` entries; every entry is
         appended to ``metrics[key]``."""
+        if self.dynamic is not None and getattr(loss_module, "terms", None):
+            # An update on SRL terms: the c_i it uses may be re-measured first, on its batch.
+            refreshed = self.dynamic.observe(batch)
+            for name, value in (refreshed or {}).items():
+                metrics[f"coef_{name}"].append(torch.tensor(value))
         losses = self._losses(loss_module, batch)
         total = sum_losses(losses)
         self.optimizer.zero_grad(set_to_none=True)

@@ -108,6 +108,7 @@ class SACUpdater(BaseUpdater):
             "optimizer": self.optimizer.state_dict(),
             "coefs": self.sim_loss.coefs(),
             "num_updates": self.num_updates,
+            **self.dynamic_state(),
         }
 
     def load_state_dict(self, state: Mapping) -> None:
@@ -116,6 +117,7 @@ class SACUpdater(BaseUpdater):
         self.optimizer.load_state_dict(state["optimizer"])
         self.set_coefs(state["coefs"])
         self.num_updates = state["num_updates"]
+        self.load_dynamic_state(state)
 
     def set_coefs(self, coefs: Mapping[str, float], **_) -> None:
         """Set c_i (``qfix_coef``, which SAC has no use for, is accepted and ignored)."""

@@ -201,6 +201,7 @@ class Updater(BaseUpdater):
             "qfix_coef": float(self.srl_phase_loss.qfix_coef),
             "target_updater_counter": self.target_updater.counter,
             "num_updates": self.num_updates,
+            **self.dynamic_state(),
         }
 
     def load_state_dict(self, state: Mapping) -> None:
@@ -211,6 +212,7 @@ class Updater(BaseUpdater):
         self.sim_loss.srl_coef = self.srl_phase_loss.srl_coef = state["srl_coef"]
         self.target_updater.counter = state["target_updater_counter"]
         self.num_updates = state["num_updates"]
+        self.load_dynamic_state(state)
 
     def set_coefs(self, coefs: Mapping[str, float], *, qfix_coef: float | None = None) -> None:
         """Set c_i on every composite loss (they share the terms, not the coefficient buffers)."""

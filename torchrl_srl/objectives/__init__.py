@@ -24,6 +24,7 @@ from torchrl_srl.objectives.composition import (
 )
 from torchrl_srl.objectives.diversity import DiversityLoss
 from torchrl_srl.objectives.dqn import DoubleDQNLoss
+from torchrl_srl.objectives.dynamic import DynamicLossScaling
 from torchrl_srl.objectives.forward_dynamics import ForwardDynamicsLoss
 from torchrl_srl.objectives.inverse_dynamics import InverseDynamicsLoss
 from torchrl_srl.objectives.qfix import QFixLoss
@@ -47,6 +48,7 @@ __all__ = [
     "AutoEncodingLoss",
     "DiversityLoss",
     "DoubleDQNLoss",
+    "DynamicLossScaling",
     "ForwardDynamicsLoss",
     "InverseDynamicsLoss",
     "QFixLoss",

@@ -42,7 +42,11 @@ from torchrl_srl.methods.updater import calibrate_qfix_coef
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.modules.actor_critic import LOC_KEY, SCALE_KEY, make_sac_model
 from torchrl_srl.modules.model import PAPER_RECONSTRUCTED
-from torchrl_srl.objectives import calibrate_coefficients, supported_terms
+from torchrl_srl.objectives import (
+    calibrate_coefficients,
+    embedding_gradient_norms,
+    supported_terms,
+)
 from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer, rng_state, set_rng_state
 from torchrl_srl.training.collection import make_collector
@@ -152,6 +156,8 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     coefs = None if no_table else dict(cfg.srl.coefs)
     qfix_auto = cfg.method == "alt" and cfg.srl.qfix_coef == "auto"
     model, updater, explore, eval_policy = _make_agent(cfg, env, modalities, coefs)
+    if cfg.srl.coefs == "dynamic" and updater.sim_loss.terms:
+        updater.scale_dynamically(**dynamic_settings(cfg))  # after the first calibration
     schedule = UpdateSchedule(cfg.buffer.sample_reuse, cfg.buffer.batch_size)
     replay_buffer = TensorDictReplayBuffer(
         storage=LazyTensorStorage(cfg.buffer.capacity, device=cfg.device),
@@ -259,7 +265,7 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
 
             finished = step >= cfg.total_steps
             if step >= counters["next_eval"] or finished:
-                _evaluate(cfg, evaluator, best, model, logger, run_dir, step)
+                _evaluate(cfg, evaluator, best, model, logger, run_dir, step, updater)
                 progress.evaluated()
                 counters["next_eval"] = (
                     step // cfg.eval.interval_steps + 1
@@ -360,6 +366,13 @@ def make_updater(
     return updater_class(model, method, **(settings | overrides))
 
 
+def dynamic_settings(cfg: DictConfig) -> dict[str, int]:
+    """``srl.coefs=dynamic``'s measurement interval and averaging horizon, in updates."""
+    return dict(
+        refresh_every=cfg.srl.dynamic.refresh_updates, horizon=cfg.srl.dynamic.horizon_updates
+    )
+
+
 def build_model(cfg: DictConfig, action_spec, modalities):
     """A run's model as initialised (``cfg.method``'s kind, on ``cfg.device``), and the model ->
     evaluation policy builder (None: the Evaluator's epsilon-greedy on the Q-network)."""
@@ -430,6 +443,8 @@ def _calibrate(cfg, updater, replay_buffer, coefs, qfix_auto, logger, step) -> N
     if coefs is None and updater.sim_loss.terms:
         chosen = calibrate_coefficients(updater.sim_loss, batches, printer=log.info)
         updater.set_coefs(chosen)
+        if updater.dynamic is not None:  # its averages start at the calibration's norms
+            updater.dynamic.seed(embedding_gradient_norms(updater.sim_loss, batches))
         for name, value in chosen.items():
             logger.log_scalar(f"calibration/c_{name}", value, step=step)
     if qfix_auto:
@@ -468,7 +483,7 @@ def _log_episodes(batch, cfg, counters, best, model, logger, run_dir) -> list[di
     return records
 
 
-def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
+def _evaluate(cfg, evaluator, best, model, logger, run_dir, step, updater) -> None:
     evaluation = evaluator(best.state, model)
     results = evaluation.mean_reward
     for tag, value in evaluation.diagnostics.scalars(cfg.env.train_track).items():
@@ -486,6 +501,8 @@ def _evaluate(cfg, evaluator, best, model, logger, run_dir, step) -> None:
                 "best_train_mean_reward": best.best_mean_reward,
                 "diagnostics": evaluation.diagnostics.record(track),
             }
+            if updater.dynamic is not None:  # the c_i the dynamic scaling has reached
+                record["coefs"] = updater.sim_loss.coefs()
             f.write(json.dumps(record) + "\n")
     log.info("eval at %d steps: %s", step, {k: round(v, 3) for k, v in results.items()})
     if not all(math.isfinite(v) for v in results.values()):

@@ -30,11 +30,11 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.objectives import calibrate_coefficients
+from torchrl_srl.objectives import calibrate_coefficients, embedding_gradient_norms
 from torchrl_srl.run_lock import RunLock
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.factory import check_track
-from torchrl_srl.training.loop import make_updater, replay_transform, train
+from torchrl_srl.training.loop import dynamic_settings, make_updater, replay_transform, train
 from torchrl_srl.training.resume import (
     CONFIG_FILE,
     check_records,
@@ -153,7 +153,7 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
     num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
         len(dataset)
     )
-    if cfg.srl.coefs == "auto" and updater.sim_loss.terms:
+    if cfg.srl.coefs in ("auto", "dynamic") and updater.sim_loss.terms:
         # The loss this objective trains: without an RL term the reference is the SRL norms'
         # median (calibrate_coefficients), so the pixel auto-encoder no longer dominates.
         loss = updater.srl_only_loss if cfg.pretrain.objective == "srl" else updater.sim_loss
@@ -161,8 +161,13 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
         chosen = calibrate_coefficients(loss, batches, printer=log.info)
         updater.set_coefs(chosen)
         (pretrain_dir / "coefs.json").write_text(json.dumps(chosen, indent=1, sort_keys=True))
+        if cfg.srl.coefs == "dynamic":  # then kept at the rule while pre-training
+            dynamic = updater.scale_dynamically(**dynamic_settings(cfg), loss=loss)
+            dynamic.seed(embedding_gradient_norms(loss, batches))
     metrics = updater.run(dataset, num_updates, cfg.buffer.batch_size)
     log.info("pre-trained %d updates: %s", num_updates, metrics)
+    if updater.dynamic is not None:
+        log.info("c_i at the end of pre-training: %s", updater.sim_loss.coefs())
     # Written under another name, then renamed: model.pt marks the stage as finished.
     partial = pretrain_dir / "model.pt.partial"
     torch.save(model.state_dict(), partial)

@@ -103,10 +103,24 @@ def validate_config(cfg: DictConfig) -> None:
             f"buffer.capacity ({cfg.buffer.capacity}) must be >= buffer.min_size "
             f"({cfg.buffer.min_size}): updates would never start"
         )
-    for name in ("coefs", "qfix_coef"):
-        value = cfg.srl[name]
-        if isinstance(value, str) and value != "auto":
-            raise ValueError(f"srl.{name} must be 'auto' or a number/mapping, got {value!r}")
+    if isinstance(cfg.srl.coefs, str) and cfg.srl.coefs not in ("auto", "dynamic"):
+        raise ValueError(f"srl.coefs must be 'auto', 'dynamic' or a mapping, got {cfg.srl.coefs!r}")
+    if isinstance(cfg.srl.qfix_coef, str) and cfg.srl.qfix_coef != "auto":
+        raise ValueError(f"srl.qfix_coef must be 'auto' or a number, got {cfg.srl.qfix_coef!r}")
+    dynamic = cfg.srl.get("dynamic")
+    if dynamic is not None:
+        for key in ("refresh_updates", "horizon_updates"):
+            _expect(
+                cfg,
+                f"srl.dynamic.{key}",
+                _is_int(dynamic[key]) and dynamic[key] >= 1,
+                "a positive int",
+            )
+        if dynamic.horizon_updates < dynamic.refresh_updates:
+            raise ValueError(
+                f"srl.dynamic.horizon_updates ({dynamic.horizon_updates}) must be >= "
+                f"srl.dynamic.refresh_updates ({dynamic.refresh_updates})"
+            )
     qfix_actions = cfg.srl.get("qfix_actions", "all")
     if qfix_actions not in QFIX_ACTIONS:
         raise ValueError(f"srl.qfix_actions={qfix_actions!r}: expected one of {list(QFIX_ACTIONS)}")
