@@ -1,27 +1,59 @@
-"""docs/results.md is what its generator makes of the committed reports: no number in it was
-typed by hand, and none went stale when a report changed."""
+"""results/README.md and README's result blocks are what the generator makes of the committed
+reports: no number in them was typed by hand, and none went stale when a report changed."""
 
 import json
 
-from torchrl_srl.experiments.results_doc import DOCUMENT, INDEX, results_markdown
+import pytest
+
+from torchrl_srl.experiments.results_doc import (
+    DOCUMENT,
+    INDEX,
+    README,
+    results_markdown,
+    with_readme_blocks,
+)
+
+STALE = "stale: run python -m torchrl_srl.experiments.results_doc"
 
 
 def test_the_committed_results_document_is_what_the_reports_generate():
-    assert DOCUMENT.read_text() == results_markdown(INDEX, DOCUMENT), (
-        "docs/results.md is stale: run python -m torchrl_srl.experiments.results_doc"
-    )
+    assert DOCUMENT.read_text() == results_markdown(INDEX, DOCUMENT), f"results/README.md {STALE}"
 
 
-def test_a_changed_report_changes_the_document(tmp_path):
-    # A copy of one campaign whose summary says otherwise must not give the committed text.
+def test_readmes_result_blocks_are_what_the_reports_generate():
+    text = README.read_text()
+    assert text == with_readme_blocks(text, INDEX), f"README.md's result blocks are {STALE}"
+    assert "<!-- results:fig3-torcs-40k -->\n| variant | train IQM" in text
+
+
+def _copy_campaign(tmp_path, change):
     report = tmp_path / "fig3"
-    committed = INDEX.parent / "../results/fig3-torcs-40k"
+    committed = INDEX.parent / "fig3-torcs-40k"
     report.mkdir()
     (report / "experiment.yaml").write_text((committed / "experiment.yaml").read_text())
     summary = json.loads((committed / "summary.json").read_text())
-    summary["final"]["rl"]["test"]["iqm"] = 0.123456
+    change(summary)
     (report / "summary.json").write_text(json.dumps(summary))
-    index = tmp_path / "results.yaml"
-    index.write_text(f"campaigns:\n  - report: {report}\n    title: a copy\n")
-    text = results_markdown(index, tmp_path / "results.md")
+    index = tmp_path / "campaigns.yaml"
+    index.write_text(f"campaigns:\n  - report: {report}\n    title: a copy\n    readme: copy\n")
+    return index
+
+
+def test_a_changed_report_changes_the_document_and_the_block(tmp_path):
+    def change(summary):
+        summary["final"]["rl"]["test"]["iqm"] = 0.123456
+
+    index = _copy_campaign(tmp_path, change)
+    text = results_markdown(index, tmp_path / "README.md")
     assert "| `rl` |" in text and "0.12 [" in text
+    block = with_readme_blocks(
+        "a\n<!-- results:copy -->\nSTALE-LINE\n<!-- /results:copy -->\nb\n", index
+    )
+    assert "STALE-LINE" not in block and "0.12 [" in block and block.endswith("-->\nb\n")
+    assert "- **alt without Q-fix generalises best**:" in block  # one line per claim
+
+
+def test_a_readme_without_the_block_is_named(tmp_path):
+    index = _copy_campaign(tmp_path, lambda summary: None)
+    with pytest.raises(ValueError, match=r"README\.md has no block <!-- results:copy -->"):
+        with_readme_blocks("no blocks here\n", index)

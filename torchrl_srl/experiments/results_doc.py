@@ -1,13 +1,15 @@
-"""``docs/results.md``: every committed campaign's numbers, generated from its report.
+"""``results/README.md`` and README's result blocks, generated from the committed reports.
 
-    python -m torchrl_srl.experiments.results_doc            # writes docs/results.md
+    python -m torchrl_srl.experiments.results_doc     # writes both
 
-The campaigns it shows are listed in ``docs/results.yaml`` (a report folder and a title each).
-For each it writes what was run (from the folder's manifest and summary), the figure, the final
-normalised performance, the paper's claims with their verdicts and Table I, all from the
-report's ``summary.json``: no number in the document is typed by hand, and a test regenerates
-it. What a reader should make of the numbers (interpretation, caveats) stays in prose in the
-README, which links here.
+The campaigns are listed in ``results/campaigns.yaml`` (a report folder and a title each). For
+each, ``results/README.md`` has what was run (from the folder's manifest and summary), the
+figure, the final normalised performance, the paper's claims with their verdicts and Table I,
+all from the report's ``summary.json``. A campaign with a ``readme`` name also has its IQM table
+and one line per claim in README.md, between ``<!-- results:<name> -->`` and
+``<!-- /results:<name> -->``, rewritten in place. No number in either is typed by hand, and a
+test checks both against the reports. What a reader should make of the numbers stays in prose
+around the blocks.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from torchrl_srl.experiments.report import STALLED_REWARD, claim_lines
 from torchrl_srl.experiments.table1 import table1_markdown
 
 REPO = Path(__file__).resolve().parents[2]
-INDEX = REPO / "docs" / "results.yaml"
-DOCUMENT = REPO / "docs" / "results.md"
+INDEX = REPO / "results" / "campaigns.yaml"
+DOCUMENT = REPO / "results" / "README.md"
+README = REPO / "README.md"
 
 
 def _grid_folder(report: Path) -> Path:
@@ -62,17 +65,8 @@ def campaign_section(report: Path, title: str, document_dir: Path) -> list[str]:
         "episode): IQM with its stratified-bootstrap 95% CI, over the train tracks' runs and "
         "over the (run, test track) pairs.",
         "",
-        f"| variant | train IQM [95% CI] | test IQM [95% CI] | test pairs under "
-        f"{STALLED_REWARD} reward/step |",
-        "|---|---|---|---|",
+        *iqm_table(summary),
     ]
-    for variant in summary["variants"]:
-        final = summary["final"][variant]
-        stalled = final["test"]["stalled"]
-        lines.append(
-            f"| `{variant}` | {_iqm(final['train'])} | {_iqm(final['test'])} | "
-            f"{stalled['pairs']} of {stalled['of']} |"
-        )
     if summary.get("claims"):
         lines += [
             "",
@@ -93,6 +87,49 @@ def campaign_section(report: Path, title: str, document_dir: Path) -> list[str]:
     return lines
 
 
+def iqm_table(summary: dict) -> list[str]:
+    """The final IQMs of every variant, train and test, and the stalled test pairs."""
+    lines = [
+        f"| variant | train IQM [95% CI] | test IQM [95% CI] | test pairs under "
+        f"{STALLED_REWARD} reward/step |",
+        "|---|---|---|---|",
+    ]
+    for variant in summary["variants"]:
+        final = summary["final"][variant]
+        stalled = final["test"]["stalled"]
+        lines.append(
+            f"| `{variant}` | {_iqm(final['train'])} | {_iqm(final['test'])} | "
+            f"{stalled['pairs']} of {stalled['of']} |"
+        )
+    return lines
+
+
+def readme_block(report: Path) -> list[str]:
+    """README's lines for a campaign: its IQM table and one line per claim with its verdict."""
+    summary = json.loads((report / "summary.json").read_text())
+    lines = iqm_table(summary)
+    if summary.get("claims"):
+        lines += ["", "The paper's claims (§V), as the report judges them:", ""]
+        lines += [claim_lines(claim)[0] for claim in summary["claims"]]
+    return lines
+
+
+def with_readme_blocks(text: str, index: Path = INDEX) -> str:
+    """``text`` (README.md) with every campaign's block rewritten from its report."""
+    for campaign in OmegaConf.load(index).campaigns:
+        name = campaign.get("readme")
+        if name is None:
+            continue
+        start, end = f"<!-- results:{name} -->", f"<!-- /results:{name} -->"
+        if start not in text or end not in text:
+            raise ValueError(f"README.md has no block {start} ... {end} for {campaign.report}")
+        before, rest = text.split(start, 1)
+        _, after = rest.split(end, 1)
+        block = readme_block((index.parent / campaign.report).resolve())
+        text = before + start + "\n" + "\n".join(block) + "\n" + end + after
+    return text
+
+
 def _iqm(entry: dict) -> str:
     low, high = entry["iqm_ci"]
     interval = "(no CI)" if low is None else f"[{low:.2f}, {high:.2f}]"
@@ -106,7 +143,7 @@ def results_markdown(index: Path = INDEX, document: Path = DOCUMENT) -> str:
         "# Results",
         "",
         "Generated by `python -m torchrl_srl.experiments.results_doc` from the committed "
-        "reports listed in `docs/results.yaml`; do not edit by hand. What the numbers mean: "
+        "reports listed in `campaigns.yaml`; do not edit by hand. What the numbers mean: "
         "[README, Results](../README.md#results).",
         "",
     ]
@@ -120,11 +157,14 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--index", type=Path, default=INDEX)
     parser.add_argument("--out", type=Path, default=DOCUMENT)
+    parser.add_argument("--readme", type=Path, default=README)
     args = parser.parse_args(argv)
     with input_errors():
         text = results_markdown(args.index, args.out)
+        readme = with_readme_blocks(args.readme.read_text(), args.index)
     args.out.write_text(text)
-    print(f"wrote {args.out}")
+    args.readme.write_text(readme)
+    print(f"wrote {args.out} and the result blocks of {args.readme}")
 
 
 if __name__ == "__main__":
