@@ -1,11 +1,14 @@
 experiment: fig3
 figure: fig3
 budget: 40k
-seeds: 5
+seeds: 2
 modalities:
 - track
 - car
 track_set: torcs
+coefs_table:
+  name: torcs_track_car
+  sha256: 6957097e806260ee
 compare:
 - - sim
   - rl
@@ -19,6 +22,9 @@ compare:
   - alt_noqfix
 variants:
 - rl
+- sim
+- alt
+- alt_noqfix
 runs:
 - variant: rl
   train_track: e-track-2
@@ -100,3 +106,99 @@ runs:
   train_track: g-track-1
   seed: 4
   dir: rl/g-track-1/seed4
+- variant: sim
+  train_track: e-track-2
+  seed: 0
+  dir: sim/e-track-2/seed0
+- variant: sim
+  train_track: e-track-3
+  seed: 0
+  dir: sim/e-track-3/seed0
+- variant: sim
+  train_track: e-track-4
+  seed: 0
+  dir: sim/e-track-4/seed0
+- variant: sim
+  train_track: g-track-1
+  seed: 0
+  dir: sim/g-track-1/seed0
+- variant: sim
+  train_track: e-track-2
+  seed: 1
+  dir: sim/e-track-2/seed1
+- variant: sim
+  train_track: e-track-3
+  seed: 1
+  dir: sim/e-track-3/seed1
+- variant: sim
+  train_track: e-track-4
+  seed: 1
+  dir: sim/e-track-4/seed1
+- variant: sim
+  train_track: g-track-1
+  seed: 1
+  dir: sim/g-track-1/seed1
+- variant: alt
+  train_track: e-track-2
+  seed: 0
+  dir: alt/e-track-2/seed0
+- variant: alt
+  train_track: e-track-3
+  seed: 0
+  dir: alt/e-track-3/seed0
+- variant: alt
+  train_track: e-track-4
+  seed: 0
+  dir: alt/e-track-4/seed0
+- variant: alt
+  train_track: g-track-1
+  seed: 0
+  dir: alt/g-track-1/seed0
+- variant: alt
+  train_track: e-track-2
+  seed: 1
+  dir: alt/e-track-2/seed1
+- variant: alt
+  train_track: e-track-3
+  seed: 1
+  dir: alt/e-track-3/seed1
+- variant: alt
+  train_track: e-track-4
+  seed: 1
+  dir: alt/e-track-4/seed1
+- variant: alt
+  train_track: g-track-1
+  seed: 1
+  dir: alt/g-track-1/seed1
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 0
+  dir: alt_noqfix/e-track-2/seed0
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 0
+  dir: alt_noqfix/e-track-3/seed0
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 0
+  dir: alt_noqfix/e-track-4/seed0
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 0
+  dir: alt_noqfix/g-track-1/seed0
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 1
+  dir: alt_noqfix/e-track-2/seed1
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 1
+  dir: alt_noqfix/e-track-3/seed1
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 1
+  dir: alt_noqfix/e-track-4/seed1
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 1
+  dir: alt_noqfix/g-track-1/seed1
