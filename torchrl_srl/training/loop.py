@@ -265,6 +265,7 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
 
             finished = step >= cfg.total_steps
             if step >= counters["next_eval"] or finished:
+                progress.evaluating()
                 _evaluate(cfg, evaluator, best, model, logger, run_dir, step, updater)
                 progress.evaluated()
                 counters["next_eval"] = (
