@@ -147,3 +147,15 @@ def test_alt_runs_the_whole_pipeline_on_real_torcs(smoke_config, tmp_path):
     assert result["env_steps"] == cfg.total_steps
     evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
     assert {e["track"] for e in evals} == {"e-track-2", "e-track-3", "e-track-4"}
+
+
+def test_a_run_says_at_its_start_which_simulator_tracks_and_sensors_it_uses(
+    smoke_config, tmp_path, caplog
+):
+    cfg = smoke_config("rl_torcs", VECTOR_ONLY, "total_steps=100", "eval.steps=10")
+    with caplog.at_level("INFO", logger="torchrl_srl.training.loop"):
+        train(cfg, run_dir=tmp_path)
+    assert (
+        "rl on the procedural stand-in: train on track1, test on track2, track3, track4, "
+        "sensors track+car" in caplog.text
+    )

@@ -225,6 +225,15 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     )
     checkpoint_due_s = time.monotonic() + cfg.checkpoint.interval_minutes * 60
     log.info("run directory: %s", run_dir)
+    # What the run is about, whatever the recipe's name says: the recipes default to the stand-in.
+    log.info(
+        "%s on %s: train on %s, test on %s, sensors %s",
+        cfg.method,
+        "real TORCS" if cfg.env.backend == "torcs" else f"the {cfg.env.backend} stand-in",
+        cfg.env.train_track,
+        ", ".join(cfg.env.test_tracks),
+        "+".join(modalities),
+    )
     # Until `finally`: SIGINT/SIGTERM are requests to stop, log lines go through the bar.
     interrupts = contextlib.ExitStack()
     stop = interrupts.enter_context(StopRequest())
