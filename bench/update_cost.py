@@ -1,4 +1,4 @@
-"""Time per update at batch 16 with all three modalities: TorchRL losses vs plain PyTorch.
+"""Time per update at batch 16: TorchRL losses vs plain PyTorch, all three modalities or any subset.
 
 Three methods, each next to a plain PyTorch implementation of the same maths (same nn.Module
 layers called on tensors, no tensordict, no parameter swapping) timed in the same run:
@@ -18,6 +18,7 @@ configuration (first --threads value, eager):
 
 Usage: PYTHONPATH=. python bench/update_cost.py [--threads 1 2] [--compile off|on|both]
        [--clock wall|cpu] [--methods rl sim alt] [--rounds 31] [--per-round 5]
+       [--modalities track car]
 """
 
 from __future__ import annotations
@@ -30,12 +31,19 @@ import time
 import torch
 import torch.nn.functional as F
 
-from torchrl_srl.envs.normalisation import normalise_track
+from torchrl_srl.envs.constants import OBSERVATION_KEYS
 from torchrl_srl.envs.specs import make_observation_spec
 from torchrl_srl.methods.updater import Updater
-from torchrl_srl.modules import downsample_pixels, make_srl_model
+from torchrl_srl.modules import make_srl_model
+from torchrl_srl.modules.heads import RECONSTRUCTION_TARGETS
 from torchrl_srl.modules.model import SRLModel
-from torchrl_srl.objectives import PAPER_GAMMA, PAPER_TERMS, QFixLoss, sum_losses
+from torchrl_srl.objectives import (
+    PAPER_GAMMA,
+    PAPER_TERMS,
+    QFixLoss,
+    sum_losses,
+    supported_terms,
+)
 
 BATCH = 16
 LR = 3e-4  # appendix
@@ -44,9 +52,10 @@ STAGES = ("forward", "backward", "step")
 METHODS = ("rl", "sim", "alt")
 
 
-def make_batch(batch: int, seed: int = 0):
+def make_batch(batch: int, seed: int = 0, modalities=OBSERVATION_KEYS):
     torch.manual_seed(seed)
-    spec = make_observation_spec((batch,), state=False)
+    flags = {m: m in modalities for m in OBSERVATION_KEYS}
+    spec = make_observation_spec((batch,), state=False, **flags)
     td = spec.rand()
     td["next"] = spec.rand()
     td["action"] = torch.randint(0, 6, (batch,))
@@ -64,7 +73,7 @@ class TorchRLImpl:
     ``SRLLoss`` for eq. 9/10)."""
 
     def __init__(self, model: SRLModel, method: str, compile_loss: bool):
-        terms = PAPER_TERMS if method != "rl" else ()
+        terms = supported_terms(PAPER_TERMS, model) if method != "rl" else ()
         self.updater = Updater(
             model, method, terms=terms, lr=LR, target_update_interval=HARD_UPDATE
         )
@@ -90,9 +99,11 @@ class TorchRLImpl:
 
 # --- plain PyTorch ---------------------------------------------------------------------------
 class PlainImpl:
-    """The same maths on tensors: encoders, heads and target copies called directly."""
+    """The same maths on tensors: encoders, heads and target copies called directly, for the
+    model's modalities (the SRL terms: the auto-encoders of its decoders and the others)."""
 
     def __init__(self, model: SRLModel, method: str, compile_loss: bool):
+        self.modalities = model.encoder.modalities
         self.encoders = list(model.encoder.encoders.values())
         self.q = model.q_head.module
         self.target_encoders = copy.deepcopy(self.encoders)
@@ -101,8 +112,7 @@ class PlainImpl:
             p for e in self.target_encoders for p in e.parameters()
         ]:
             p.requires_grad_(False)
-        self.recon_pixels = model.decoders["pixels"].module
-        self.recon_track = model.decoders["track"].module
+        self.decoders = {m: decoder.module for m, decoder in model.decoders.items()}
         self.reward = model.reward_head.module
         self.forward_dyn = model.forward_head.module
         self.inverse = model.inverse_head.module
@@ -114,7 +124,8 @@ class PlainImpl:
             self.phases = [self.sim_loss]
         else:
             self.phases = [self.srl_phase_loss, self.rl_loss]
-        self.optim = torch.optim.Adam(model.parameters(), lr=LR)
+        # foreach, as the Updater's (on CPU torch's default is the per-tensor loop).
+        self.optim = torch.optim.Adam(model.parameters(), lr=LR, foreach=True)
         if compile_loss:
             self.phases = [torch.compile(p) for p in self.phases]
 
@@ -142,10 +153,11 @@ class PlainImpl:
         return emb, next_emb
 
     def srl_terms(self, emb, next_emb, b):
-        pixels = b["obs"][0]
         a = b["action"]
-        ae_pixels = (self.recon_pixels(emb) - downsample_pixels(pixels)).pow(2).sum((1, 2, 3))
-        ae_track = (self.recon_track(emb) - b["track_target"]).pow(2).sum(1)
+        autoencoding = sum(
+            (decoder(emb) - b["targets"][m]).pow(2).flatten(1).sum(1).mean()
+            for m, decoder in self.decoders.items()
+        )
         reward = (self.reward(emb, a, next_emb).squeeze(1) - b["reward"]).pow(2)
         slow = (next_emb - emb).pow(2).sum(1)
         index = b["index"]
@@ -156,15 +168,7 @@ class PlainImpl:
         div = torch.where(keep, torch.exp(-dist), torch.zeros_like(dist)).sum() / keep.sum()
         inv = F.cross_entropy(self.inverse(emb, next_emb), a)
         fwd = (self.forward_dyn(emb, a) - next_emb).pow(2).sum(1)
-        return (
-            ae_pixels.mean()
-            + ae_track.mean()
-            + reward.mean()
-            + slow.mean()
-            + div
-            + inv
-            + fwd.mean()
-        )
+        return autoencoding + reward.mean() + slow.mean() + div + inv + fwd.mean()
 
     def sim_loss(self, b):
         emb, next_emb = self.both(b)
@@ -177,13 +181,13 @@ class PlainImpl:
 
     def prepare(self, td):
         b = {
-            "obs": [td["pixels"], td["track"], td["car"]],
-            "next_obs": [td["next", "pixels"], td["next", "track"], td["next", "car"]],
+            "obs": [td[m] for m in self.modalities],
+            "next_obs": [td["next", m] for m in self.modalities],
             "action": td["action"],
             "reward": td["next", "reward"].squeeze(1),
             "terminated": td["next", "terminated"].squeeze(1),
             "index": td["index"],
-            "track_target": normalise_track(td["track"]),
+            "targets": {m: RECONSTRUCTION_TARGETS[m](td[m]) for m in self.decoders},
             "snapshot_index": torch.arange(BATCH),
         }
         with torch.no_grad():
@@ -224,14 +228,14 @@ def run_updates(impl, batch, n: int, clock, stages: dict[str, float] | None = No
     return (clock() - start) / n
 
 
-def measure(method: str, compile_loss: bool, rounds: int, per_round: int, clock):
+def measure(method: str, compile_loss: bool, rounds: int, per_round: int, clock, modalities):
     torch.manual_seed(0)
-    base = make_srl_model()
+    base = make_srl_model(modalities)
     impls = {
         "torchrl": TorchRLImpl(copy.deepcopy(base), method, compile_loss),
         "plain": PlainImpl(copy.deepcopy(base), method, compile_loss),
     }
-    td = make_batch(BATCH)
+    td = make_batch(BATCH, modalities=modalities)
     batches = {name: impl.prepare(td.clone()) for name, impl in impls.items()}
     warmup = 3 if compile_loss else 1
     for name, impl in impls.items():
@@ -250,10 +254,10 @@ def measure(method: str, compile_loss: bool, rounds: int, per_round: int, clock)
     return medians, ratio, breakdown
 
 
-def snapshot_cost(experiences: int = 512) -> float:
-    model = make_srl_model()
+def snapshot_cost(modalities, experiences: int = 512) -> float:
+    model = make_srl_model(modalities)
     qfix = QFixLoss(model.q_network)
-    td = make_batch(experiences)
+    td = make_batch(experiences, modalities=modalities)
     qfix.snapshot_(td)
     start = time.perf_counter()
     qfix.snapshot_(td)
@@ -268,11 +272,14 @@ def main() -> None:
     parser.add_argument("--per-round", type=int, default=5)
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="wall")
+    parser.add_argument(
+        "--modalities", nargs="+", choices=OBSERVATION_KEYS, default=list(OBSERVATION_KEYS)
+    )
     args = parser.parse_args()
     compiles = {"off": [False], "on": [True], "both": [False, True]}[args.compile]
     default_ratios = None
     print(
-        f"batch {BATCH}, pixels+track+car, {args.clock} clock; ms: median over {args.rounds} interleaved rounds of "
+        f"batch {BATCH}, {'+'.join(args.modalities)}, {args.clock} clock; ms: median over {args.rounds} interleaved rounds of "
         f"{args.per_round} updates; ratio: median of the rounds' torchrl/plain"
     )
     print(
@@ -285,7 +292,12 @@ def main() -> None:
             ratios = {}
             for method in args.methods:
                 medians, ratio, parts = measure(
-                    method, compile_loss, args.rounds, args.per_round, CLOCKS[args.clock]
+                    method,
+                    compile_loss,
+                    args.rounds,
+                    args.per_round,
+                    CLOCKS[args.clock],
+                    tuple(args.modalities),
                 )
                 ratios[method] = ratio
                 split = " | ".join(
@@ -301,7 +313,7 @@ def main() -> None:
                 default_ratios = ratios
     torch.set_num_threads(args.threads[0])
     print(
-        f"Q-fix snapshot: {snapshot_cost() * 1e3:.3f} ms per pre-drawn experience (once per phase)"
+        f"Q-fix snapshot: {snapshot_cost(tuple(args.modalities)) * 1e3:.3f} ms per pre-drawn experience (once per phase)"
     )
     print(f"(last line: threads={args.threads[0]}, compile={'on' if compiles[0] else 'off'})")
     print(" ".join(f"{m}/plain={r:.2f}" for m, r in default_ratios.items()))
