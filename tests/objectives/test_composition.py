@@ -8,7 +8,12 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.objectives import DDPGLoss, HardUpdate, SoftUpdate
 
-from torchrl_srl.modules import MultimodalEncoder, TransitionEncoder, make_srl_model
+from torchrl_srl.modules import (
+    MultimodalEncoder,
+    TransitionEncoder,
+    make_srl_model,
+    reusing_embeddings,
+)
 from torchrl_srl.objectives import (
     AutoEncodingLoss,
     QFixLoss,
@@ -232,3 +237,31 @@ def test_bad_keys_shapes_and_settings_give_clear_errors(transitions):
         AutoEncodingLoss(model.reward_head, modality="car")
     with pytest.raises(ValueError, match="flat batch"):
         QFixLoss(model.q_network).snapshot_(TensorDict({}, [2, 2]))
+
+
+def test_qfix_on_tensors_gives_the_q_networks_snapshot_loss_and_gradients_bitwise(transitions):
+    torch.manual_seed(0)
+    model = make_srl_model(("track", "car"))
+    experiences = transitions(32, ("track", "car"))
+    results = []
+    for tensor_path in (True, False):
+        qfix = QFixLoss(model.q_network)
+        assert qfix._tensor_q is not None
+        if not tensor_path:
+            qfix.__dict__["_tensor_q"] = None  # the Q-network's own forward
+        phase = experiences.clone()
+        qfix.snapshot_(phase)
+        bias = model.q_head.module.bias.detach().clone()
+        with torch.no_grad():
+            model.q_head.module.bias.add_(0.1)  # Q drifts from its snapshot
+        batch = model.transition_encoder(phase[:16].clone())
+        with reusing_embeddings():
+            loss = qfix(batch)["loss_qfix"]
+        grads = torch.autograd.grad(loss, list(model.parameters()), allow_unused=True)
+        with torch.no_grad():
+            model.q_head.module.bias.copy_(bias)
+        results.append((qfix.q_snapshot, loss, grads))
+    (snapshot, loss, grads), (snapshot_ref, loss_ref, grads_ref) = results
+    assert torch.equal(snapshot, snapshot_ref) and loss.item() > 0 and torch.equal(loss, loss_ref)
+    for g, g_ref in zip(grads, grads_ref, strict=True):
+        assert (g is None) == (g_ref is None) and (g is None or torch.equal(g, g_ref))

@@ -1,5 +1,6 @@
 """DoubleDQNLoss: TorchRL's double DQN, the same numbers, no parameter swaps."""
 
+import contextlib
 import copy
 import warnings
 
@@ -153,3 +154,33 @@ def test_double_dqn_loss_keeps_dqn_loss_keys_and_options(transitions):
     assert set(out.keys()) == {"loss"} and "my_priority" in td.keys()
     assert ("next", "r") in dqn.in_keys
     assert dqn.double_dqn and dqn.delay_value
+
+
+@pytest.mark.parametrize("modalities", [VECTOR, ("pixels", "track", "car")], ids=["vector", "all"])
+def test_the_tensor_path_gives_the_tensordict_paths_loss_and_gradients_bitwise(
+    modalities, transitions
+):
+    torch.manual_seed(0)
+    model = make_srl_model(modalities)
+    dqn = make_dqn_loss(model)
+    assert dqn._tensor_layouts is not None
+    perturb_targets(dqn)
+    td = transitions(8, modalities)
+    encoded = model.transition_encoder(td.clone())
+    params = list(model.parameters())
+    layouts = dqn._tensor_layouts
+    for batch, reusing in ((td, False), (encoded, True)):
+        results = []
+        for setting in (layouts, None):  # None: the networks' own modules
+            dqn.__dict__["_tensor_layouts"] = setting
+            copy_ = batch.clone()
+            with reusing_embeddings() if reusing else contextlib.nullcontext():
+                loss = dqn(copy_)["loss"]
+            grads = torch.autograd.grad(loss, params, allow_unused=True, retain_graph=True)
+            results.append((loss, copy_["td_error"], grads))
+        dqn.__dict__["_tensor_layouts"] = layouts
+        (loss, td_error, grads), (loss_ref, td_error_ref, grads_ref) = results
+        assert torch.equal(loss, loss_ref) and torch.equal(td_error, td_error_ref)
+        for g, g_ref in zip(grads, grads_ref, strict=True):
+            assert (g is None) == (g_ref is None)
+            assert g is None or torch.equal(g, g_ref)

@@ -1,17 +1,20 @@
 """The training loop's speed-ups (Adam over all parameters at once, the Q-fix snapshot in
-chunks, EpisodeCollector for TorchRL's Collector) change no result: a fixed-seed ``alt`` run with them and one with each undone give
+chunks, EpisodeCollector for TorchRL's Collector, the Q-network on tensors in acting, double
+DQN and Q-fix, replay sampling without the buffer's own ``sample``) change no result: a fixed-seed ``alt`` run with them and one with each undone give
 the same episode and evaluation records and bitwise the same final parameters."""
 
 import json
 
+import pytest
 import torch
 
-from torchrl_srl.objectives import qfix
-from torchrl_srl.training import loop
+from torchrl_srl.methods import sampling
+from torchrl_srl.objectives import dqn, qfix
+from torchrl_srl.training import factory, loop
 from torchrl_srl.training.collection import torchrl_collector
 from torchrl_srl.training.loop import train
 
-#: A short pixel run with enough updates (34 of each phase) for both speed-ups to act.
+#: A short run with enough updates (34 of each phase) for both speed-ups to act.
 SHORT_RUN = ("total_steps=200", "buffer.sample_reuse=4", "env.max_episode_steps=60")
 
 
@@ -32,12 +35,18 @@ def _without_speedups(monkeypatch) -> None:
     )
     monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
     monkeypatch.setattr(loop, "make_collector", torchrl_collector)  # before EpisodeCollector
+    for module in (dqn, qfix, factory):  # the networks' own modules
+        monkeypatch.setattr(module, "tensor_q_network", lambda *args, **kwargs: None)
+    monkeypatch.setattr(sampling, "is_plain_uniform", lambda replay_buffer: False)
 
 
+@pytest.mark.parametrize(
+    "modalities", ["[pixels,track,car]", "[track,car]"], ids=["pixels", "vector"]
+)
 def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(
-    smoke_config, tmp_path, monkeypatch
+    smoke_config, tmp_path, monkeypatch, modalities
 ):
-    cfg = smoke_config("alt_torcs", *SHORT_RUN)
+    cfg = smoke_config("alt_torcs", *SHORT_RUN, f"env.modalities={modalities}")
     with monkeypatch.context() as patch:
         # Several chunks and a shorter last one, multiples of the batch size (16) as the
         # default's are: oneDNN/BLAS round a row alike in such batches, but not in any batch.

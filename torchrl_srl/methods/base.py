@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import torch
 from tensordict import TensorDictBase
 
+from torchrl_srl.methods import sampling
 from torchrl_srl.objectives import SRLLoss, sum_losses
 from torchrl_srl.registry import Registry
 
@@ -91,8 +92,9 @@ class BaseUpdater:
         self._compiled: dict[int, object] = {}  # id(loss module) -> its compiled forward
 
     def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
-        """``num_experiences`` from replay, with the rewards the losses learn from."""
-        batch = replay_buffer.sample(num_experiences)
+        """``num_experiences`` from replay (:func:`~torchrl_srl.methods.sampling.sample`), with
+        the rewards the losses learn from."""
+        batch = sampling.sample(replay_buffer, num_experiences)
         if self.reward_scale != 1.0:
             batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
         return batch

@@ -313,18 +313,21 @@ class ReuseEmbedding(TensorDictModuleBase):
             return "detached"
         return "other"
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        key = self.out_keys[0]
-        embedding = tensordict.get(key, None) if _REUSING.get() else None
+    def embedding(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The embedding :meth:`forward` writes, returned instead of written (for callers that
+        go on with tensors, e.g. :class:`~torchrl_srl.objectives.DoubleDQNLoss`)."""
+        embedding = tensordict.get(self.out_keys[0], None) if _REUSING.get() else None
         if embedding is not None:
             parameter_set = self._parameter_set()
             if parameter_set == "live":
-                return tensordict
+                return embedding
             if parameter_set == "detached":
-                tensordict.set(key, embedding.detach())
-                return tensordict
+                return embedding.detach()
         # The encoder's own forward, without a second module call.
-        tensordict.set(key, self.encoder.embed(self.encoder.read(tensordict)))
+        return self.encoder.embed(self.encoder.read(tensordict))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.embedding(tensordict))
         return tensordict
 
 

@@ -3,12 +3,19 @@
 The returned :class:`SRLModel` holds a single :class:`MultimodalEncoder` and every head; the
 modules that use the encoder (``transition_encoder``, ``q_network``) hold that same object, so
 ``SRLModel.parameters()`` and any loss built from it share one set of parameters.
+
+:func:`tensor_q_network` runs that Q-network on tensors (the same modules on the same tensors,
+the same numbers), for the hot paths that call it once per env step or update: acting, the
+double-DQN loss, Q-fix.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
+import torch
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from tensordict.utils import NestedKey
 from torch import nn
@@ -124,3 +131,69 @@ def make_srl_model(
     return SRLModel(
         encoder, num_actions=num_actions, reconstruct=tuple(reconstruct), action_key=action_key
     )
+
+
+@dataclass(frozen=True)
+class TensorQNetwork:
+    """A Q-network ``ReuseEmbedding -> TensorDictModule head -> QValueModule`` (the layout of
+    ``SRLModel.q_network``) as tensor functions, without the tensordict copies and module
+    dispatch of the sequence, which cost more than the vector-only model's own maths.
+
+    :meth:`values` is what the head writes, :meth:`greedy` the action the ``QValueModule``
+    takes from those values, :meth:`act` writes every entry the sequence writes, with the
+    same values.
+    """
+
+    stage: ReuseEmbedding
+    head: nn.Module
+    action_module: QValueModule
+
+    def values(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The action values of ``tensordict``'s observations (or of its reusable embedding)."""
+        return self.head(self.stage.embedding(tensordict))
+
+    def greedy(self, action_value: torch.Tensor) -> torch.Tensor:
+        module = self.action_module
+        return module.action_func_mapping[module.action_space](action_value)
+
+    def act(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """The network's forward: embedding, action values, greedy action, its value."""
+        embedding = self.stage.embedding(tensordict)
+        action_value = self.head(embedding)
+        action = self.greedy(action_value)
+        chosen = self.action_module._categorical_action_value(action_value, action)
+        action_key, value_key, chosen_key = self.action_module.out_keys
+        tensordict.set(self.stage.out_keys[0], embedding)
+        tensordict.set(value_key, action_value)
+        tensordict.set(action_key, action)
+        tensordict.set(chosen_key, chosen)
+        return tensordict
+
+
+def tensor_q_network(
+    network: nn.Module,
+    action_value_key: NestedKey = ACTION_VALUE_KEY,
+    action_key: NestedKey = "action",
+) -> TensorQNetwork | None:
+    """``network`` as a :class:`TensorQNetwork` when it has ``SRLModel.q_network``'s layout
+    (the head reads the embedding and writes ``action_value_key``, the ``QValueModule``
+    writes ``action_key`` as indices, without a mask and with an action spec of no feature
+    dims), else None: its callers then run the network itself."""
+    if not (isinstance(network, TensorDictSequential) and len(network.module) == 3):
+        return None
+    stage, head, action_module = network.module
+    if not (
+        isinstance(stage, ReuseEmbedding)
+        and type(head) is TensorDictModule
+        and type(action_module) is QValueModule
+        and action_module.action_space == "categorical"
+        and action_module.action_mask_key is None
+        and list(head.in_keys) == list(stage.out_keys)
+        and list(head.out_keys) == [action_value_key]
+        and action_module.action_value_key == action_value_key
+        and action_module.out_keys[0] == action_key
+        and len(action_module.out_keys) == 3
+        and action_module.spec[action_key].shape == ()
+    ):
+        return None
+    return TensorQNetwork(stage, head.module, action_module)

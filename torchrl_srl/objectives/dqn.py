@@ -20,7 +20,11 @@ very tensors of ``target_value_network_params`` (bound once, re-bound after ``_a
 tensors in place, so the copy always computes with the current target parameters, and no swap
 is needed. The online and target passes only read action values, so they run the network
 without its final ``QValueModule`` (when it has no action mask); the action choice runs all
-of it. Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
+of it. On the model's own layout (``ReuseEmbedding`` -> a ``TensorDictModule`` head ->
+``QValueModule``, :func:`~torchrl_srl.modules.model.tensor_q_network`) the three passes go on tensors: the same modules
+called on the same tensors, without the tensordict copies and module dispatch around them,
+which cost more than the vector-only model's own maths (the same numbers, bitwise; ``tests/
+objectives/test_dqn.py``). Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
 (``make_value_estimator(gamma=...)``), ``loss_function``, ``reduction``, prioritised weights,
 the ``td_error`` priority written into the input, the ``"loss"`` output.
 
@@ -45,6 +49,8 @@ from torchrl.data import TensorSpec
 from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss
 from torchrl.objectives.utils import _select_action_value, distance_loss
+
+from torchrl_srl.modules.model import tensor_q_network
 
 
 class _Holding:
@@ -135,6 +141,11 @@ class DoubleDQNLoss(DQNLoss):
         # The online and target passes read action values only.
         self.__dict__["_online_values"] = _action_value_modules(self.value_network)
         self.__dict__["_target_values"] = _action_value_modules(self.target_value_network)
+        # Both networks on tensors, or neither (the tensordict path: any other network).
+        keys = (self.tensor_keys.action_value, self.tensor_keys.action)
+        online = tensor_q_network(self.value_network, *keys)
+        target = tensor_q_network(self.target_value_network, *keys)
+        self.__dict__["_tensor_layouts"] = (online, target) if online and target else None
         self.register_load_state_dict_post_hook(lambda module, _: module._forget_leaves())
 
     def _make_target_network(self) -> nn.Module:
@@ -165,25 +176,44 @@ class DoubleDQNLoss(DQNLoss):
             if not self._target.holds(params):
                 raise RuntimeError("could not bind target_value_network_params to the target copy")
 
-    @dispatch
-    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+    def _action_values(self, tensordict: TensorDictBase):
+        """Q(s_t, .) with gradient, the greedy next action argmax_a Q(s_t+1, a) and the target
+        Q'(s_t+1, .): on tensors for the model's layout, else through the networks' modules."""
         keys = self.tensor_keys
+        if self._tensor_layouts is not None:
+            online, target = self._tensor_layouts
+            following = tensordict.get("next")
+            with self._online_network():
+                action_value = online.values(tensordict)
+                with torch.no_grad():
+                    next_action = online.greedy(online.values(following))
+            with torch.no_grad():
+                self._bind_target()
+                return action_value, next_action, target.values(following)
         td = tensordict.copy()
         with self._online_network():
-            _run(self._online_values, td)
-            pred_val = _select_action_value(
-                self.action_space, tensordict.get(keys.action), td.get(keys.action_value)
-            )
+            action_value = _run(self._online_values, td).get(keys.action_value)
             following = td.get("next")
             with torch.no_grad():
-                choice = self.value_network(following.copy())
+                next_action = self.value_network(following.copy()).get(keys.action)
         with torch.no_grad():
             self._bind_target()
             next_pred_val = _run(self._target_values, following.copy()).get(keys.action_value)
+        return action_value, next_action, next_pred_val
+
+    @dispatch
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        keys = self.tensor_keys
+        action_value, next_action, next_pred_val = self._action_values(tensordict)
+        pred_val = _select_action_value(
+            self.action_space, tensordict.get(keys.action), action_value
+        )
+        with torch.no_grad():
             next_value = _select_action_value(
-                self.action_space, choice.get(keys.action), next_pred_val, keepdim=True
+                self.action_space, next_action, next_pred_val, keepdim=True
             )
-            target_value = self.value_estimator.value_estimate(td, next_value=next_value)
+            # TD0 reads the rewards and done flags only.
+            target_value = self.value_estimator.value_estimate(tensordict, next_value=next_value)
             target_value = target_value.squeeze(-1)
             priority = (pred_val - target_value).pow(2).unsqueeze(-1)
         if tensordict.device is not None:

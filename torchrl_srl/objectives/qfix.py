@@ -12,6 +12,7 @@ from tensordict.utils import NestedKey
 
 from torchrl_srl.envs.constants import EMBEDDING_KEY
 from torchrl_srl.modules.heads import ACTION_VALUE_KEY
+from torchrl_srl.modules.model import tensor_q_network
 from torchrl_srl.objectives.common import SRLLossBase
 
 #: Experiences per Q-network call of :meth:`QFixLoss.snapshot_`: a phase pre-draws up to
@@ -84,6 +85,21 @@ class QFixLoss(SRLLossBase):
         self.q_network = q_network
         self.taken_action_only = taken_action_only
         self.register_buffer("q_snapshot", torch.zeros(0))
+        self._set_tensor_q_network()
+
+    def _set_tensor_q_network(self) -> None:
+        # The Q-network's values on tensors where its layout allows (same numbers, less
+        # overhead); not registered: the network itself is.
+        self.__dict__["_tensor_q"] = tensor_q_network(self.q_network, self.tensor_keys.action_value)
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        super()._forward_value_estimator_keys(**kwargs)
+        self._set_tensor_q_network()
+
+    def _action_values(self, tensordict: TensorDictBase) -> torch.Tensor:
+        if self._tensor_q is not None:
+            return self._tensor_q.values(tensordict)
+        return self.q_network(tensordict.copy()).get(self.tensor_keys.action_value)
 
     def _read_keys(self) -> list[NestedKey]:
         keys = [
@@ -106,9 +122,8 @@ class QFixLoss(SRLLossBase):
                 f"{tuple(experiences.batch_size)}"
             )
         fresh = experiences.exclude(self.tensor_keys.embedding)
-        key = self.tensor_keys.action_value
         self.q_snapshot = torch.cat(
-            [self.q_network(chunk).get(key) for chunk in fresh.split(SNAPSHOT_CHUNK)]
+            [self._action_values(chunk) for chunk in fresh.split(SNAPSHOT_CHUNK)]
         )
         experiences.set(
             self.tensor_keys.snapshot_index,
@@ -124,7 +139,7 @@ class QFixLoss(SRLLossBase):
                 f"QFixLoss reads {self.tensor_keys.snapshot_index!r}: pass sub-batches of the "
                 "experiences given to snapshot_(), which wrote it"
             )
-        q_values = self.q_network(tensordict.copy()).get(self.tensor_keys.action_value)
+        q_values = self._action_values(tensordict)
         snapshot = self.q_snapshot[index]
         if self.taken_action_only:
             action = self._get(tensordict, self.tensor_keys.action)

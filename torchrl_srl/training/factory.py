@@ -14,6 +14,7 @@ from torchrl.modules import EGreedyModule
 
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
 from torchrl_srl.envs.rules import TerminationRules
+from torchrl_srl.modules.model import tensor_q_network
 from torchrl_srl.registry import Registry
 
 log = logging.getLogger(__name__)
@@ -115,6 +116,23 @@ def available_modalities(env: EnvBase, wanted: tuple[str, ...]) -> tuple[str, ..
     return kept
 
 
+class EpsilonGreedyPolicy(TensorDictSequential):
+    """``TensorDictSequential(q_network, EGreedyModule)`` whose Q-network pass runs on tensors
+    where :func:`~torchrl_srl.modules.model.tensor_q_network` allows: the same entries with
+    the same values and the same random draws (the ``EGreedyModule`` runs as it is), for less
+    than the sequence's own dispatch at batch 1, which cost as much as the vector-only
+    model's maths."""
+
+    def __init__(self, q_network: TensorDictModuleBase, greedy: EGreedyModule) -> None:
+        super().__init__(q_network, greedy)
+        self.__dict__["_tensor_q"] = tensor_q_network(q_network)
+
+    def forward(self, tensordict, tensordict_out=None, **kwargs):
+        if self._tensor_q is None or tensordict_out is not None or kwargs:
+            return super().forward(tensordict, tensordict_out, **kwargs)
+        return self.module[1](self._tensor_q.act(tensordict))
+
+
 def make_exploration_policy(
     q_network: TensorDictModuleBase, action_spec, epsilon: float
 ) -> TensorDictSequential:
@@ -122,4 +140,4 @@ def make_exploration_policy(
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon!r}")
     greedy = EGreedyModule(action_spec, eps_init=epsilon, eps_end=epsilon, annealing_num_steps=1)
-    return TensorDictSequential(q_network, greedy)
+    return EpsilonGreedyPolicy(q_network, greedy)
