@@ -12,8 +12,8 @@ from torchrl_srl.training.factory import make_env, make_exploration_policy
 from torchrl_srl.training.loop import _POLICY_OUTPUTS, run_env_kwargs
 
 
-def _setup(load, modalities, num_envs=1):
-    cfg = load("rl_torcs", "env.max_episode_steps=40")
+def _setup(load, modalities, num_envs=1, *overrides):
+    cfg = load("rl_torcs", "env.max_episode_steps=40", *overrides)
     torch.manual_seed(3)
     env = make_env(
         track=cfg.env.train_track,
@@ -36,11 +36,19 @@ def _chunks(collector, count):
     raise AssertionError("the collector stopped")
 
 
-@pytest.mark.parametrize("modalities", [("track", "car"), ("pixels", "track", "car")])
-def test_episode_chunks_and_rng_draws_are_the_collectors(smoke_config, modalities):
+@pytest.mark.parametrize(
+    ("modalities", "overrides"),
+    [
+        (("track", "car"), ()),
+        (("pixels", "track", "car"), ()),
+        # One TorcsEnv: batch size (), not the stand-in's (1,).
+        pytest.param(("track", "car"), ("tracks=torcs",), marks=pytest.mark.torcs, id="torcs"),
+    ],
+)
+def test_episode_chunks_and_rng_draws_are_the_collectors(smoke_config, modalities, overrides):
     runs = {}
     for name in ("torchrl", "lean"):
-        env, policy = _setup(smoke_config, modalities)
+        env, policy = _setup(smoke_config, modalities, 1, *overrides)
         if name == "torchrl":
             # 50 random steps: they end within an episode.
             collector = torchrl_collector(env, policy, init_random_frames=50, device="cpu")
@@ -48,7 +56,8 @@ def test_episode_chunks_and_rng_draws_are_the_collectors(smoke_config, modalitie
             collector = EpisodeCollector(env, policy, init_random_frames=50)
         after_setup = torch.get_rng_state()
         chunks, states = _chunks(collector, 5)
-        runs[name] = (after_setup, chunks, states, env.episode_generator.get_state())
+        generator = getattr(env, "episode_generator", None)  # the stand-in's
+        runs[name] = (after_setup, chunks, states, generator and generator.get_state())
         collector.shutdown()
     (setup_a, chunks_a, states_a, gen_a), (setup_b, chunks_b, states_b, gen_b) = runs.values()
     assert torch.equal(setup_a, setup_b)
@@ -59,7 +68,7 @@ def test_episode_chunks_and_rng_draws_are_the_collectors(smoke_config, modalitie
             assert a.get(key).dtype == b.get(key).dtype, key
             assert torch.equal(a.get(key), b.get(key)), key
     assert all(torch.equal(a, b) for a, b in zip(states_a, states_b, strict=True))
-    assert torch.equal(gen_a, gen_b)
+    assert gen_a is gen_b is None or torch.equal(gen_a, gen_b)
 
 
 def test_several_cars_keep_torchrls_collector(smoke_config):
@@ -67,7 +76,7 @@ def test_several_cars_keep_torchrls_collector(smoke_config):
     collector = make_collector(env, policy, init_random_frames=0, device="cpu")
     assert isinstance(collector, Collector)
     collector.shutdown()
-    with pytest.raises(ValueError, match=r"env.batch_size must be \(1,\), got \(2,\)"):
+    with pytest.raises(ValueError, match=r"env.batch_size must be \(1,\) or \(\), got \(2,\)"):
         EpisodeCollector(make_env(**_env_kwargs(smoke_config, 2)), policy)
 
 

@@ -12,8 +12,9 @@ copied into preallocated tensors as it comes. A chunk holds the entries the ``Co
 (``("collector", "traj_ids")`` included) with the same values; ``tests/training/
 test_collection.py`` compares the two chunk by chunk, and a fixed-seed run's records.
 
-One car only (``env.batch_size == (1,)``): several cars end episodes at different steps, which
-TorchRL's trajectory assembly handles; :func:`make_collector` picks the ``Collector`` there.
+One car only: ``env.batch_size`` ``(1,)`` (the stand-in's one car) or ``()`` (one
+``TorcsEnv``). Several cars end episodes at different steps, which TorchRL's trajectory assembly
+handles; :func:`make_collector` picks the ``Collector`` there.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl_srl.envs.fastpath import _Recording
 
 _TRAJ_IDS = ("collector", "traj_ids")
+#: The batch sizes of one car's env: the stand-in's ``(1,)``, a ``TorcsEnv``'s ``()``.
+ONE_CAR = ((1,), ())
 #: Steps a chunk's recording may grow to (it allocates as it goes, doubling).
 _MAX_EPISODE_STEPS = 10**9
 
@@ -37,7 +40,7 @@ class EpisodeCollector:
     """Yields one complete episode of one car per iteration, as a flat (time) tensordict.
 
     Args:
-        env: an env of batch size ``(1,)``.
+        env: an env of batch size ``(1,)`` or ``()``.
         policy: a TensorDict module writing ``"action"`` (and whatever else it writes).
         init_random_frames: env steps, from the start, that take ``env.rand_action`` instead.
 
@@ -46,9 +49,9 @@ class EpisodeCollector:
     """
 
     def __init__(self, env: EnvBase, policy, *, init_random_frames: int = 0) -> None:
-        if tuple(env.batch_size) != (1,):
+        if tuple(env.batch_size) not in ONE_CAR:
             raise ValueError(
-                f"EpisodeCollector drives one car: env.batch_size must be (1,), got "
+                f"EpisodeCollector drives one car: env.batch_size must be (1,) or (), got "
                 f"{tuple(env.batch_size)}"
             )
         self.env, self.policy = env, policy
@@ -76,7 +79,7 @@ class EpisodeCollector:
     def __iter__(self) -> Iterator[TensorDictBase]:
         env, policy = self.env, self.policy
         while True:
-            recording = _Recording(_MAX_EPISODE_STEPS, 1)
+            recording = _Recording(_MAX_EPISODE_STEPS, len(env.batch_size))
             carrier = self._carrier
             with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
                 while True:
@@ -104,7 +107,7 @@ class EpisodeCollector:
 def make_collector(env: EnvBase, policy, *, init_random_frames: int, device) -> object:
     """The training loop's collector of whole episodes: :class:`EpisodeCollector` for one car,
     :func:`torchrl_collector` for several."""
-    if tuple(env.batch_size) == (1,):
+    if tuple(env.batch_size) in ONE_CAR:
         return EpisodeCollector(env, policy, init_random_frames=init_random_frames)
     return torchrl_collector(env, policy, init_random_frames=init_random_frames, device=device)
 
