@@ -2,7 +2,9 @@
 revision's loop in the same process.
 
 Each run is the library's own ``train()`` (the recipes' config: pixels+track+car on the stand-in,
-one car, 1 thread) with evaluation and checkpoints pushed past the end of the run. Its collector
+one car, 1 thread; ``--set`` changes it on both sides, e.g. ``--set 'env.modalities=[track,car]'``
+for the vector-only setting or ``--set tracks=torcs`` for real TORCS, and ``--this`` on this
+checkout's side alone) with evaluation and checkpoints pushed past the end of the run. Its collector
 (``make_collector``'s, or TorchRL's ``Collector`` in loops before it) is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
 at a block boundary: after ``--warmup`` random steps, the replay warm-up (``buffer.min_size``),
 the coefficient calibration and one more untimed block, each run times ``--rounds`` blocks of at
@@ -17,13 +19,16 @@ Prints per method and side the env steps per CPU-second (median over blocks, wit
 the share of that CPU time spent in ``Updater.run`` and the CPU seconds before the first timed
 block (set-up, warm-up, calibration and, with ``compile=true``, compilation); then the compute
 bound: the same update's forward, backward and Adam step alone as plain PyTorch at the same
-batch (``bench/update_cost.py``'s ``PlainImpl``), as env steps per CPU-second at the config's
-update-to-data ratio, and this checkout's loop as a share of it. With ``--base`` the last line
+batch on the config's sensors (``bench/update_cost.py``'s ``PlainImpl``: for track+car the two
+MLP encoders averaged, the Q head, double DQN with a target network, Adam foreach, plus the SRL
+terms for sim and alt), as env steps per CPU-second at the config's update-to-data ratio, and
+this checkout's loop as a share of it, with the update's own CPU time per update against the
+plain one. With ``--base`` the last line
 is ``rl_speedup=X sim_speedup=Y alt_speedup=Z``: per method the median over rounds of this
 checkout's rate / the base's in the same round.
 
 Run: ``PYTHONPATH=. python bench/training_rate.py --base dc66774`` (``--help`` for options;
-``--set compile=true`` changes this checkout's config only).
+``--this compile=true`` changes this checkout's config only).
 """
 
 from __future__ import annotations
@@ -211,7 +216,7 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
     """Both sides' runs of ``method``, interleaved block by block."""
     pacers, threads, saved = {}, {}, {}
     for side in sides:
-        extra = args.set if side.label == "this" else []
+        extra = [*args.set, *(args.this if side.label == "this" else [])]
         cfg = run_config(side.root, method, args, extra)
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
@@ -252,15 +257,18 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
     return pacers
 
 
-def plain_update_s(method: str, repeats: int = 7, per_repeat: int = 10) -> float:
-    """CPU seconds of one update of ``method`` as plain PyTorch (median over repeats)."""
+def plain_update_s(
+    method: str, modalities: tuple[str, ...], repeats: int = 7, per_repeat: int = 10
+) -> float:
+    """CPU seconds of one update of ``method`` on ``modalities`` as plain PyTorch (median over
+    repeats)."""
     from update_cost import BATCH, PlainImpl, make_batch, run_updates
 
     from torchrl_srl.modules import make_srl_model
 
     torch.manual_seed(0)
-    impl = PlainImpl(make_srl_model(), method, compile_loss=False)
-    batch = impl.prepare(make_batch(BATCH))
+    impl = PlainImpl(make_srl_model(modalities), method, compile_loss=False)
+    batch = impl.prepare(make_batch(BATCH, modalities=modalities))
     run_updates(impl, batch, per_repeat, time.process_time)
     return statistics.median(
         run_updates(impl, batch, per_repeat, time.process_time) for _ in range(repeats)
@@ -269,6 +277,18 @@ def plain_update_s(method: str, repeats: int = 7, per_repeat: int = 10) -> float
 
 def rates(pacer: Pacer) -> list[float]:
     return [steps / cpu_s for steps, cpu_s, _ in pacer.records]
+
+
+def update_s_per_update(pacer: Pacer, updates_per_step: float) -> float:
+    """CPU seconds in ``Updater.run`` per update, over the timed blocks (sampling included)."""
+    steps = sum(r[0] for r in pacer.records)
+    return sum(r[2] for r in pacer.records) / (steps * updates_per_step)
+
+
+def rest_s_per_step(pacer: Pacer) -> float:
+    """CPU seconds per env step outside ``Updater.run`` (acting, env step, replay, records)."""
+    steps = sum(r[0] for r in pacer.records)
+    return sum(r[1] - r[2] for r in pacer.records) / steps
 
 
 def summary(method: str, side: str, pacer: Pacer) -> str:
@@ -291,7 +311,10 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=300, help="random env steps at the start")
     parser.add_argument("--threads", type=int, default=1, help="the config's threads")
     parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="this side's config"
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="both sides' config"
+    )
+    parser.add_argument(
+        "--this", action="append", default=[], metavar="KEY=VALUE", help="this side's config"
     )
     args = parser.parse_args()
     for name in ("rounds", "block", "warmup", "threads"):
@@ -307,23 +330,31 @@ def main() -> None:
             revision = Revision(args.base, folder / "base", [CONFIG_DIR])
             sides.append(Side("base", revision.folder, revision))
         sides.append(Side("this", here))
+        setting = run_config(here, args.methods[0], args, [*args.set, *args.this])
         print(
-            f"train() of {' and '.join(s.label for s in sides)}; pixels+track+car, stand-in, one "
-            f"car, {args.threads} thread(s), {args.rounds} blocks of >= {args.block} env steps "
-            f"after {args.warmup} random steps; CPU time; config changes of this side: {args.set}"
+            f"train() of {' and '.join(s.label for s in sides)}; "
+            f"{'+'.join(setting.env.modalities)}, {setting.env.backend} {setting.env.train_track}, "
+            f"{setting.env.num_envs} car(s), {args.threads} thread(s), {args.rounds} blocks of "
+            f">= {args.block} env steps after {args.warmup} random steps; CPU time; config "
+            f"changes of both sides: {args.set}, of this side: {args.this}"
         )
         speedups = {}
         for method in args.methods:
             pacers = time_method(method, sides, args, folder)
             for side in sides:
                 print(summary(method, side.label, pacers[side.label]), flush=True)
-            cfg = run_config(here, method, args, args.set)
+            cfg = run_config(here, method, args, [*args.set, *args.this])
             updates_per_step = cfg.buffer.sample_reuse / cfg.buffer.batch_size
-            bound = 1 / (plain_update_s(method) * updates_per_step)
+            plain_s = plain_update_s(method, tuple(cfg.env.modalities))
+            bound = 1 / (plain_s * updates_per_step)
             this = statistics.median(rates(pacers["this"]))
+            update_s = update_s_per_update(pacers["this"], updates_per_step)
             print(
                 f"{method:>4} bound: {bound:6.1f} env steps/CPU-s with plain-PyTorch updates "
-                f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%"
+                f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%; "
+                f"update {1e3 * update_s:.2f} ms against plain {1e3 * plain_s:.2f} ms "
+                f"({update_s / plain_s:.2f}x), the rest of the loop "
+                f"{1e3 * rest_s_per_step(pacers['this']):.2f} ms per env step"
             )
             if args.base:
                 ratios = [
