@@ -26,10 +26,16 @@ def normalise_track(track: torch.Tensor) -> torch.Tensor:
     return torch.where(track == TRACK_OFF_VALUE, track, track / TRACK_SENSOR_RANGE_M)
 
 
+#: The divisors of :func:`normalise_car`, for float32 readings on the CPU (made once: building
+#: the tensor per call costs as much as the division).
+_CAR_SCALE = torch.tensor([SPEED_SCALE_MPS] + [WHEEL_SPIN_SCALE_RADPS] * 4)
+
+
 def normalise_car(car: torch.Tensor) -> torch.Tensor:
     """Speed and wheel spin rates to O(1): speed / 50 m/s, spin / 150 rad/s."""
-    scale = car.new_tensor([SPEED_SCALE_MPS] + [WHEEL_SPIN_SCALE_RADPS] * 4)
-    return car / scale
+    if car.dtype == _CAR_SCALE.dtype and car.device == _CAR_SCALE.device:
+        return car / _CAR_SCALE
+    return car / car.new_tensor([SPEED_SCALE_MPS] + [WHEEL_SPIN_SCALE_RADPS] * 4)
 
 
 def normalise_pixels(pixels: torch.Tensor) -> torch.Tensor:

@@ -108,6 +108,12 @@ class MultimodalEncoder(TensorDictModuleBase):
             self.add_module(m, _ENCODERS[m](embedding_dim))
         self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
         self.out_keys = [out_key]
+        # (modality, key, feature shape, encoder) per modality, looked up once: embed() runs
+        # per env step and several times per update. Not registered (the encoders are).
+        self.__dict__["_plan"] = tuple(
+            (m, key, FEATURE_SHAPES[m], getattr(self, m))
+            for m, key in zip(self.modalities, self.in_keys, strict=True)
+        )
 
     @property
     def encoders(self) -> dict[str, nn.Module]:
@@ -117,9 +123,8 @@ class MultimodalEncoder(TensorDictModuleBase):
     def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
         """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
         total = None
-        for modality, key, obs in zip(self.modalities, self.in_keys, observations, strict=True):
-            shape = FEATURE_SHAPES[modality]
-            if tuple(obs.shape[-len(shape) :]) != shape:
+        for (modality, key, shape, encoder), obs in zip(self._plan, observations, strict=True):
+            if obs.shape[-len(shape) :] != shape:
                 raise ValueError(
                     f"{key!r} must have trailing shape {shape} ({modality}), got {tuple(obs.shape)}"
                 )
@@ -127,9 +132,9 @@ class MultimodalEncoder(TensorDictModuleBase):
                 raise ValueError(
                     f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
                 )
-            encoded = getattr(self, modality)(obs)
+            encoded = encoder(obs)
             total = encoded if total is None else total + encoded
-        return total / len(self.modalities)
+        return total / len(self._plan)
 
     def read(self, tensordict: TensorDictBase, prefix: tuple[str, ...] = ()) -> list[torch.Tensor]:
         """The observation tensors under ``prefix`` (e.g. ``("next",)``), with a clear KeyError."""

@@ -23,6 +23,7 @@ import contextvars
 from collections.abc import Iterator
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from torchrl_srl.envs.constants import CAR_DIM, IMAGE_CHANNELS, IMAGE_SIZE, NUM_TRACK_SENSORS
@@ -93,6 +94,20 @@ class PixelEncoder(nn.Sequential):
         return linear(flatten(image).float()).reshape(*batch_shape, -1)
 
 
+def run_layers(layers: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """``layers``' forward with its ``Linear`` and ``ReLU`` layers run as their functions (the
+    same kernels on the same tensors), without a module call per layer: at the vector encoders'
+    sizes the calls cost a third of the encoding."""
+    for layer in layers:
+        if type(layer) is nn.Linear:
+            x = F.linear(x, layer.weight, layer.bias)
+        elif type(layer) is nn.ReLU and not layer.inplace:
+            x = torch.relu(x)
+        else:
+            x = layer(x)
+    return x
+
+
 class TrackEncoder(nn.Sequential):
     """o^T (19 range finders, metres) -> 30: FC 50 - ReLU - FC 25 - ReLU - linear.
 
@@ -111,7 +126,7 @@ class TrackEncoder(nn.Sequential):
         )
 
     def forward(self, track: torch.Tensor) -> torch.Tensor:
-        return super().forward(normalise_track(track))
+        return run_layers(self, normalise_track(track))
 
 
 class CarEncoder(nn.Sequential):
@@ -126,4 +141,4 @@ class CarEncoder(nn.Sequential):
         super().__init__(nn.Linear(CAR_DIM, 25), nn.ReLU(), nn.Linear(25, embedding_dim))
 
     def forward(self, car: torch.Tensor) -> torch.Tensor:
-        return super().forward(normalise_car(car))
+        return run_layers(self, normalise_car(car))
