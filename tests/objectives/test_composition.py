@@ -265,3 +265,21 @@ def test_qfix_on_tensors_gives_the_q_networks_snapshot_loss_and_gradients_bitwis
     assert torch.equal(snapshot, snapshot_ref) and loss.item() > 0 and torch.equal(loss, loss_ref)
     for g, g_ref in zip(grads, grads_ref, strict=True):
         assert (g is None) == (g_ref is None) and (g is None or torch.equal(g, g_ref))
+
+
+def test_weights_follow_coefficients_set_in_place_assigned_or_cast(transitions):
+    model = make_srl_model(("track", "car"))
+    terms = make_srl_terms(model, ["slowness", "diversity"])
+    loss = SRLLoss(model.transition_encoder, terms, srl_coef=0.5, coefs={"diversity": 0.0})
+    batch = transitions(8, ("track", "car"))
+    first = loss(batch.clone())
+    assert "loss_diversity" not in first.keys()
+    loss.set_coefs(diversity=2.0)
+    loss.srl_coef = 0.25
+    second = loss(batch.clone())
+    for name, coef in (("slowness", 1.0), ("diversity", 2.0)):
+        assert torch.equal(second[f"loss_{name}"], 0.25 * coef * second[f"raw_{name}"])
+    loss.double()  # new buffers
+    third = loss(batch.apply(lambda x: x.double() if x.is_floating_point() else x))
+    assert third["loss_slowness"].dtype == torch.float64
+    assert torch.equal(third["loss_slowness"], 0.25 * third["raw_slowness"])

@@ -142,6 +142,7 @@ class SRLLoss(LossModule):
             set(transition_encoder.out_keys) & set(rl_loss.in_keys)
         )
         self._embeds = bool(terms) or qfix is not None or reads_embedding
+        self.__dict__["_weights_cache"] = (None, None, None)
 
     @property
     def in_keys(self):
@@ -177,11 +178,31 @@ class SRLLoss(LossModule):
         coef = getattr(self, f"coef_{name}")
         return coef if getattr(self.terms[name], "probe", False) else self.srl_coef * coef
 
+    def _weights(self) -> dict[str, tuple[torch.Tensor, bool]]:
+        """name -> (:meth:`term_weight`, whether it is 0), and c_Qfix's, for one forward.
+
+        Kept while the coefficient buffers stay the same tensors at the same version (setting
+        a coefficient, in place or by assignment, changes one): the product of the same
+        buffers is the same number, and the forward then spares a multiplication and a
+        ``.item()`` per term.
+        """
+        buffers = (self.srl_coef, self.qfix_coef, *(self._buffers[f"coef_{n}"] for n in self.terms))
+        key = tuple((id(b), b._version) for b in buffers)
+        cached_key, weights, _ = self._weights_cache
+        if cached_key != key:
+            weights = {name: self.term_weight(name) for name in self.terms}
+            weights = {name: (w, w.item() == 0) for name, w in weights.items()}
+            weights["qfix"] = (self.qfix_coef, self.qfix_coef.item() == 0)
+            # The buffers are kept with it, so that no other tensor takes one of their ids.
+            self.__dict__["_weights_cache"] = (key, weights, buffers)
+        return weights
+
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
         td = tensordict.copy()
         if self._embeds:
             self.transition_encoder(td)
         out = {}
+        weights = self._weights()
         # The embeddings were just written from td's own observations: the Q-network may reuse
         # them (one encoder call per batch) instead of encoding again.
         with reusing_embeddings():
@@ -196,11 +217,11 @@ class SRLLoss(LossModule):
             # A term weighted 0 is left out of the graph: its parameters then get no gradient
             # (None, not zeros), so Adam's momentum cannot keep moving them (c_Qfix = 0, the
             # paper's "alt without Q-fix", must leave the Q head where the RL phase left it).
-            if self.qfix is not None and self.qfix_coef.item() != 0:
+            if self.qfix is not None and not weights["qfix"][1]:
                 out["loss_qfix"] = self.qfix_coef * _term_value(self.qfix, td)
         for name, term in self.terms.items():
-            weight = self.term_weight(name)
-            if weight.item() == 0:
+            weight, zero = weights[name]
+            if zero:
                 with torch.no_grad():
                     out[f"raw_{name}"] = _term_value(term, td)
                 continue
