@@ -198,7 +198,10 @@ class SRLLoss(LossModule):
         return weights
 
     def forward(self, tensordict: TensorDictBase) -> TensorDict:
-        td = tensordict.copy()
+        # DoubleDQNLoss writes nothing but its priority into its input: with nothing to embed it
+        # can have the input itself (no copy, no priority to hand back).
+        direct = not self._embeds and type(self.rl_loss) is DoubleDQNLoss
+        td = tensordict if direct else tensordict.copy()
         if self._embeds:
             self.transition_encoder(td)
         out = {}
@@ -212,7 +215,7 @@ class SRLLoss(LossModule):
                 if len(rl_out.keys()) > 1:  # e.g. SAC's actor, critic and alpha parts
                     out.update({f"rl_{k}": v.detach() for k, v in rl_out.items()})
                 priority = getattr(self.rl_loss.tensor_keys, "priority", None)
-                if priority is not None and priority in td.keys(True):
+                if not direct and priority is not None and priority in td.keys(True):
                     tensordict.set(priority, td.get(priority))
             # A term weighted 0 is left out of the graph: its parameters then get no gradient
             # (None, not zeros), so Adam's momentum cannot keep moving them (c_Qfix = 0, the
