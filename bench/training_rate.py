@@ -91,12 +91,13 @@ class Pacer:
         self.steps = 0
         self.target = first_block_at
         self.timed = -1  # blocks timed so far; -1 during the warm-up
-        self.records: list[tuple[int, float, float]] = []  # (steps, cpu s, update cpu s)
-        self.update_s = 0.0
+        # (steps, cpu s, update cpu s, of which replay sampling)
+        self.records: list[tuple[int, float, float, float]] = []
+        self.update_s = self.sample_s = 0.0
         self.warmup_s = 0.0
         self.error: BaseException | None = None
         self._go, self._done = threading.Event(), threading.Event()
-        self._start = (0, 0.0, 0.0)
+        self._start = (0, 0.0, (0.0, 0.0))
 
     def chunk_done(self, steps: int) -> bool:
         """Counts a chunk; at a block boundary waits for the next turn. False: stop the run."""
@@ -108,7 +109,14 @@ class Pacer:
             self.warmup_s = now - self._start[1]
         else:
             steps0, cpu0, update0 = self._start
-            self.records.append((self.steps - steps0, now - cpu0, self.update_s - update0))
+            self.records.append(
+                (
+                    self.steps - steps0,
+                    now - cpu0,
+                    self.update_s - update0[0],
+                    self.sample_s - update0[1],
+                )
+            )
         self.timed += 1
         self._done.set()
         if self.timed == self.blocks:
@@ -116,12 +124,12 @@ class Pacer:
         self._go.wait()
         self._go.clear()
         self.target = self.steps + self.block
-        self._start = (self.steps, time.process_time(), self.update_s)
+        self._start = (self.steps, time.process_time(), (self.update_s, self.sample_s))
         return True
 
     def run(self, train, cfg, run_dir: str) -> None:
         """The thread's body: one training run, its errors kept for the scheduler."""
-        self._start = (0, time.process_time(), 0.0)
+        self._start = (0, time.process_time(), (0.0, 0.0))
         try:
             train(cfg, run_dir)
             if self.timed < self.blocks:
@@ -153,24 +161,30 @@ def updater_class(loop, method: str) -> type:
     return loop.Updater
 
 
-def paced(collectors: dict, run, pacer: Pacer) -> tuple[dict, object]:
+def timed(method, pacer: Pacer, total: str):
+    """``method`` (of an updater class), adding its CPU time to ``pacer.<total>``."""
+
+    def timed_method(self, *args, **kwargs):
+        start = time.process_time()
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            setattr(pacer, total, getattr(pacer, total) + time.process_time() - start)
+
+    return timed_method
+
+
+def paced(collectors: dict, pacer: Pacer) -> dict:
     """Replacements for a loop module's collector (pauses at block boundaries), to be set as
-    the module's attributes for one run, and an updater's ``run`` that times itself.
-    ``collectors`` holds either the module's ``make_collector`` (the current loop) or
-    ``Collector`` (TorchRL's, as loops before ``make_collector`` used it)."""
+    the module's attributes for one run. ``collectors`` holds either the module's
+    ``make_collector`` (the current loop) or ``Collector`` (TorchRL's, as loops before
+    ``make_collector`` used it)."""
 
     def pause_after_chunks(chunks):
         for batch in chunks:
             yield batch
             if not pacer.chunk_done(batch.numel()):
                 return
-
-    def timed_run(self, *args, **kwargs):
-        start = time.process_time()
-        try:
-            return run(self, *args, **kwargs)
-        finally:
-            pacer.update_s += time.process_time() - start
 
     replaced = {}
     if "make_collector" in collectors:
@@ -196,7 +210,7 @@ def paced(collectors: dict, run, pacer: Pacer) -> tuple[dict, object]:
                 return pause_after_chunks(super().__iter__())
 
         replaced["Collector"] = PacedCollector
-    return replaced, timed_run
+    return replaced
 
 
 class Side:
@@ -223,14 +237,17 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         updater = updater_class(side.loop, method)
         collector = "make_collector" if hasattr(side.loop, "make_collector") else "Collector"
         # (object, attribute, its own value or None where it inherits one), to put back after.
+        # The updater's run and, where it has one (BaseUpdater.sample), its replay sampling.
+        timings = {"run": "update_s", "sample": "sample_s"}
+        timings = {name: total for name, total in timings.items() if hasattr(updater, name)}
         saved[side.label] = [
             (side.loop, collector, getattr(side.loop, collector)),
-            (updater, "run", vars(updater).get("run")),
+            *((updater, name, vars(updater).get(name)) for name in timings),
         ]
+        for name, total in timings.items():
+            setattr(updater, name, timed(getattr(updater, name), pacer, total))
         # train() looks the collector up as it builds the run, in the run's first turn.
-        replaced, updater.run = paced(
-            {collector: getattr(side.loop, collector)}, updater.run, pacer
-        )
+        replaced = paced({collector: getattr(side.loop, collector)}, pacer)
         for name, wrapper in replaced.items():
             setattr(side.loop, name, wrapper)
         run_dir = str(folder / f"{method}-{side.label}")
@@ -276,13 +293,14 @@ def plain_update_s(
 
 
 def rates(pacer: Pacer) -> list[float]:
-    return [steps / cpu_s for steps, cpu_s, _ in pacer.records]
+    return [steps / cpu_s for steps, cpu_s, *_ in pacer.records]
 
 
-def update_s_per_update(pacer: Pacer, updates_per_step: float) -> float:
-    """CPU seconds in ``Updater.run`` per update, over the timed blocks (sampling included)."""
+def update_s_per_update(pacer: Pacer, updates_per_step: float, column: int = 2) -> float:
+    """CPU seconds in ``Updater.run`` per update (``column=3``: of which replay sampling),
+    over the timed blocks."""
     steps = sum(r[0] for r in pacer.records)
-    return sum(r[2] for r in pacer.records) / (steps * updates_per_step)
+    return sum(r[column] for r in pacer.records) / (steps * updates_per_step)
 
 
 def rest_s_per_step(pacer: Pacer) -> float:
@@ -349,12 +367,14 @@ def main() -> None:
             bound = 1 / (plain_s * updates_per_step)
             this = statistics.median(rates(pacers["this"]))
             update_s = update_s_per_update(pacers["this"], updates_per_step)
+            sample_s = update_s_per_update(pacers["this"], updates_per_step, column=3)
             print(
                 f"{method:>4} bound: {bound:6.1f} env steps/CPU-s with plain-PyTorch updates "
                 f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%; "
                 f"update {1e3 * update_s:.2f} ms against plain {1e3 * plain_s:.2f} ms "
-                f"({update_s / plain_s:.2f}x), the rest of the loop "
-                f"{1e3 * rest_s_per_step(pacers['this']):.2f} ms per env step"
+                f"({update_s / plain_s:.2f}x; {1e3 * sample_s:.2f} ms of it replay sampling, "
+                f"which plain does not do: {(update_s - sample_s) / plain_s:.2f}x without), the "
+                f"rest of the loop {1e3 * rest_s_per_step(pacers['this']):.2f} ms per env step"
             )
             if args.base:
                 ratios = [
