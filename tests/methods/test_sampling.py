@@ -52,3 +52,9 @@ def test_sample_leaves_other_buffers_to_their_own_sample(kwargs):
     calls = []
     replay.sample = lambda n: calls.append(n) or "sampled"
     assert sampling.sample(replay, 16) == "sampled" and calls == [16]
+
+
+def test_a_buffer_without_the_internals_it_reads_samples_itself():
+    replay = _buffer()
+    del replay._sample_unit  # e.g. a TorchRL version without it
+    assert not sampling.is_plain_uniform(replay)

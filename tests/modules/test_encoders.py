@@ -5,7 +5,8 @@ import torch
 from torch import nn
 
 from torchrl_srl.envs.normalisation import normalise_car, normalise_track
-from torchrl_srl.modules import CarEncoder, TrackEncoder
+from torchrl_srl.envs.specs import random_transitions
+from torchrl_srl.modules import CarEncoder, MultimodalEncoder, TrackEncoder
 
 
 @pytest.mark.parametrize(
@@ -27,3 +28,11 @@ def test_normalise_car_divides_by_the_scales_in_the_readings_dtype(dtype):
     scale = torch.tensor([50.0, 150.0, 150.0, 150.0, 150.0], dtype=dtype)
     assert normalise_car(car).dtype == dtype
     assert torch.equal(normalise_car(car), car / scale)
+
+
+def test_an_encoder_set_by_assignment_is_the_one_that_encodes():
+    encoder = MultimodalEncoder(("track", "car"))
+    batch = random_transitions(4, ("track", "car"))
+    encoder.car = CarEncoder()
+    expected = (encoder.track(batch["track"]) + encoder.car(batch["car"])) / 2
+    assert torch.equal(encoder(batch)["embedding"], expected)

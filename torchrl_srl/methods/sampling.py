@@ -20,9 +20,17 @@ from torchrl.data.replay_buffers.storages.utils import _collate_id
 
 
 def is_plain_uniform(replay_buffer) -> bool:
-    """Whether :func:`sample` can draw from ``replay_buffer`` directly."""
+    """Whether :func:`sample` can draw from ``replay_buffer`` directly (a buffer whose internals
+    are not those it reads, e.g. of another TorchRL version, samples itself)."""
     if type(replay_buffer) is not TensorDictReplayBuffer:
         return False
+    try:
+        return _plain_uniform(replay_buffer)
+    except AttributeError:
+        return False
+
+
+def _plain_uniform(replay_buffer: TensorDictReplayBuffer) -> bool:
     storage = replay_buffer._storage
     return (
         type(replay_buffer._sampler) is RandomSampler

@@ -108,10 +108,10 @@ class MultimodalEncoder(TensorDictModuleBase):
             self.add_module(m, _ENCODERS[m](embedding_dim))
         self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
         self.out_keys = [out_key]
-        # (modality, key, feature shape, encoder) per modality, looked up once: embed() runs
-        # per env step and several times per update. Not registered (the encoders are).
-        self.__dict__["_plan"] = tuple(
-            (m, key, FEATURE_SHAPES[m], getattr(self, m))
+        # (modality, key, feature shape) per modality, looked up once: embed() runs per env
+        # step and several times per update.
+        self._plan = tuple(
+            (m, key, FEATURE_SHAPES[m])
             for m, key in zip(self.modalities, self.in_keys, strict=True)
         )
 
@@ -123,7 +123,7 @@ class MultimodalEncoder(TensorDictModuleBase):
     def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
         """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
         total = None
-        for (modality, key, shape, encoder), obs in zip(self._plan, observations, strict=True):
+        for (modality, key, shape), obs in zip(self._plan, observations, strict=True):
             if obs.shape[-len(shape) :] != shape:
                 raise ValueError(
                     f"{key!r} must have trailing shape {shape} ({modality}), got {tuple(obs.shape)}"
@@ -132,7 +132,8 @@ class MultimodalEncoder(TensorDictModuleBase):
                 raise ValueError(
                     f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
                 )
-            encoded = encoder(obs)
+            # The registered encoder (one set later by assignment too), without __getattr__.
+            encoded = self._modules[modality](obs)
             total = encoded if total is None else total + encoded
         return total / len(self._plan)
 
