@@ -2,7 +2,9 @@
 revision's loop in the same process.
 
 Each run is the library's own ``train()`` (the recipes' config: pixels+track+car on the stand-in,
-one car, 1 thread) with evaluation and checkpoints pushed past the end of the run. Its collector
+one car, 1 thread; ``--set`` changes it on both sides, e.g. ``--set 'env.modalities=[track,car]'``
+for the vector-only setting or ``--set tracks=torcs`` for real TORCS, and ``--this`` on this
+checkout's side alone) with evaluation and checkpoints pushed past the end of the run. Its collector
 (``make_collector``'s, or TorchRL's ``Collector`` in loops before it) is wrapped so that, once a chunk's updates are done, the run can hand the turn to another run
 at a block boundary: after ``--warmup`` random steps, the replay warm-up (``buffer.min_size``),
 the coefficient calibration and one more untimed block, each run times ``--rounds`` blocks of at
@@ -17,13 +19,16 @@ Prints per method and side the env steps per CPU-second (median over blocks, wit
 the share of that CPU time spent in ``Updater.run`` and the CPU seconds before the first timed
 block (set-up, warm-up, calibration and, with ``compile=true``, compilation); then the compute
 bound: the same update's forward, backward and Adam step alone as plain PyTorch at the same
-batch (``bench/update_cost.py``'s ``PlainImpl``), as env steps per CPU-second at the config's
-update-to-data ratio, and this checkout's loop as a share of it. With ``--base`` the last line
+batch on the config's sensors (``bench/update_cost.py``'s ``PlainImpl``: for track+car the two
+MLP encoders averaged, the Q head, double DQN with a target network, Adam foreach, plus the SRL
+terms for sim and alt), as env steps per CPU-second at the config's update-to-data ratio, and
+this checkout's loop as a share of it, with the update's own CPU time per update against the
+plain one. With ``--base`` the last line
 is ``rl_speedup=X sim_speedup=Y alt_speedup=Z``: per method the median over rounds of this
 checkout's rate / the base's in the same round.
 
 Run: ``PYTHONPATH=. python bench/training_rate.py --base dc66774`` (``--help`` for options;
-``--set compile=true`` changes this checkout's config only).
+``--this compile=true`` changes this checkout's config only).
 """
 
 from __future__ import annotations
@@ -86,12 +91,13 @@ class Pacer:
         self.steps = 0
         self.target = first_block_at
         self.timed = -1  # blocks timed so far; -1 during the warm-up
-        self.records: list[tuple[int, float, float]] = []  # (steps, cpu s, update cpu s)
-        self.update_s = 0.0
+        # (steps, cpu s, update cpu s, of which replay sampling)
+        self.records: list[tuple[int, float, float, float]] = []
+        self.update_s = self.sample_s = 0.0
         self.warmup_s = 0.0
         self.error: BaseException | None = None
         self._go, self._done = threading.Event(), threading.Event()
-        self._start = (0, 0.0, 0.0)
+        self._start = (0, 0.0, (0.0, 0.0))
 
     def chunk_done(self, steps: int) -> bool:
         """Counts a chunk; at a block boundary waits for the next turn. False: stop the run."""
@@ -103,7 +109,14 @@ class Pacer:
             self.warmup_s = now - self._start[1]
         else:
             steps0, cpu0, update0 = self._start
-            self.records.append((self.steps - steps0, now - cpu0, self.update_s - update0))
+            self.records.append(
+                (
+                    self.steps - steps0,
+                    now - cpu0,
+                    self.update_s - update0[0],
+                    self.sample_s - update0[1],
+                )
+            )
         self.timed += 1
         self._done.set()
         if self.timed == self.blocks:
@@ -111,12 +124,12 @@ class Pacer:
         self._go.wait()
         self._go.clear()
         self.target = self.steps + self.block
-        self._start = (self.steps, time.process_time(), self.update_s)
+        self._start = (self.steps, time.process_time(), (self.update_s, self.sample_s))
         return True
 
     def run(self, train, cfg, run_dir: str) -> None:
         """The thread's body: one training run, its errors kept for the scheduler."""
-        self._start = (0, time.process_time(), 0.0)
+        self._start = (0, time.process_time(), (0.0, 0.0))
         try:
             train(cfg, run_dir)
             if self.timed < self.blocks:
@@ -148,24 +161,30 @@ def updater_class(loop, method: str) -> type:
     return loop.Updater
 
 
-def paced(collectors: dict, run, pacer: Pacer) -> tuple[dict, object]:
+def timed(method, pacer: Pacer, total: str):
+    """``method`` (of an updater class), adding its CPU time to ``pacer.<total>``."""
+
+    def timed_method(self, *args, **kwargs):
+        start = time.process_time()
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            setattr(pacer, total, getattr(pacer, total) + time.process_time() - start)
+
+    return timed_method
+
+
+def paced(collectors: dict, pacer: Pacer) -> dict:
     """Replacements for a loop module's collector (pauses at block boundaries), to be set as
-    the module's attributes for one run, and an updater's ``run`` that times itself.
-    ``collectors`` holds either the module's ``make_collector`` (the current loop) or
-    ``Collector`` (TorchRL's, as loops before ``make_collector`` used it)."""
+    the module's attributes for one run. ``collectors`` holds either the module's
+    ``make_collector`` (the current loop) or ``Collector`` (TorchRL's, as loops before
+    ``make_collector`` used it)."""
 
     def pause_after_chunks(chunks):
         for batch in chunks:
             yield batch
             if not pacer.chunk_done(batch.numel()):
                 return
-
-    def timed_run(self, *args, **kwargs):
-        start = time.process_time()
-        try:
-            return run(self, *args, **kwargs)
-        finally:
-            pacer.update_s += time.process_time() - start
 
     replaced = {}
     if "make_collector" in collectors:
@@ -191,7 +210,7 @@ def paced(collectors: dict, run, pacer: Pacer) -> tuple[dict, object]:
                 return pause_after_chunks(super().__iter__())
 
         replaced["Collector"] = PacedCollector
-    return replaced, timed_run
+    return replaced
 
 
 class Side:
@@ -211,21 +230,24 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
     """Both sides' runs of ``method``, interleaved block by block."""
     pacers, threads, saved = {}, {}, {}
     for side in sides:
-        extra = args.set if side.label == "this" else []
+        extra = [*args.set, *(args.this if side.label == "this" else [])]
         cfg = run_config(side.root, method, args, extra)
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
         updater = updater_class(side.loop, method)
         collector = "make_collector" if hasattr(side.loop, "make_collector") else "Collector"
         # (object, attribute, its own value or None where it inherits one), to put back after.
+        # The updater's run and, where it has one (BaseUpdater.sample), its replay sampling.
+        timings = {"run": "update_s", "sample": "sample_s"}
+        timings = {name: total for name, total in timings.items() if hasattr(updater, name)}
         saved[side.label] = [
             (side.loop, collector, getattr(side.loop, collector)),
-            (updater, "run", vars(updater).get("run")),
+            *((updater, name, vars(updater).get(name)) for name in timings),
         ]
+        for name, total in timings.items():
+            setattr(updater, name, timed(getattr(updater, name), pacer, total))
         # train() looks the collector up as it builds the run, in the run's first turn.
-        replaced, updater.run = paced(
-            {collector: getattr(side.loop, collector)}, updater.run, pacer
-        )
+        replaced = paced({collector: getattr(side.loop, collector)}, pacer)
         for name, wrapper in replaced.items():
             setattr(side.loop, name, wrapper)
         run_dir = str(folder / f"{method}-{side.label}")
@@ -252,15 +274,18 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
     return pacers
 
 
-def plain_update_s(method: str, repeats: int = 7, per_repeat: int = 10) -> float:
-    """CPU seconds of one update of ``method`` as plain PyTorch (median over repeats)."""
+def plain_update_s(
+    method: str, modalities: tuple[str, ...], repeats: int = 7, per_repeat: int = 10
+) -> float:
+    """CPU seconds of one update of ``method`` on ``modalities`` as plain PyTorch (median over
+    repeats)."""
     from update_cost import BATCH, PlainImpl, make_batch, run_updates
 
     from torchrl_srl.modules import make_srl_model
 
     torch.manual_seed(0)
-    impl = PlainImpl(make_srl_model(), method, compile_loss=False)
-    batch = impl.prepare(make_batch(BATCH))
+    impl = PlainImpl(make_srl_model(modalities), method, compile_loss=False)
+    batch = impl.prepare(make_batch(BATCH, modalities=modalities))
     run_updates(impl, batch, per_repeat, time.process_time)
     return statistics.median(
         run_updates(impl, batch, per_repeat, time.process_time) for _ in range(repeats)
@@ -268,7 +293,20 @@ def plain_update_s(method: str, repeats: int = 7, per_repeat: int = 10) -> float
 
 
 def rates(pacer: Pacer) -> list[float]:
-    return [steps / cpu_s for steps, cpu_s, _ in pacer.records]
+    return [steps / cpu_s for steps, cpu_s, *_ in pacer.records]
+
+
+def update_s_per_update(pacer: Pacer, updates_per_step: float, column: int = 2) -> float:
+    """CPU seconds in ``Updater.run`` per update (``column=3``: of which replay sampling),
+    over the timed blocks."""
+    steps = sum(r[0] for r in pacer.records)
+    return sum(r[column] for r in pacer.records) / (steps * updates_per_step)
+
+
+def rest_s_per_step(pacer: Pacer) -> float:
+    """CPU seconds per env step outside ``Updater.run`` (acting, env step, replay, records)."""
+    steps = sum(r[0] for r in pacer.records)
+    return sum(r[1] - r[2] for r in pacer.records) / steps
 
 
 def summary(method: str, side: str, pacer: Pacer) -> str:
@@ -291,7 +329,10 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=300, help="random env steps at the start")
     parser.add_argument("--threads", type=int, default=1, help="the config's threads")
     parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="this side's config"
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="both sides' config"
+    )
+    parser.add_argument(
+        "--this", action="append", default=[], metavar="KEY=VALUE", help="this side's config"
     )
     args = parser.parse_args()
     for name in ("rounds", "block", "warmup", "threads"):
@@ -307,23 +348,33 @@ def main() -> None:
             revision = Revision(args.base, folder / "base", [CONFIG_DIR])
             sides.append(Side("base", revision.folder, revision))
         sides.append(Side("this", here))
+        setting = run_config(here, args.methods[0], args, [*args.set, *args.this])
         print(
-            f"train() of {' and '.join(s.label for s in sides)}; pixels+track+car, stand-in, one "
-            f"car, {args.threads} thread(s), {args.rounds} blocks of >= {args.block} env steps "
-            f"after {args.warmup} random steps; CPU time; config changes of this side: {args.set}"
+            f"train() of {' and '.join(s.label for s in sides)}; "
+            f"{'+'.join(setting.env.modalities)}, {setting.env.backend} {setting.env.train_track}, "
+            f"{setting.env.num_envs} car(s), {args.threads} thread(s), {args.rounds} blocks of "
+            f">= {args.block} env steps after {args.warmup} random steps; CPU time; config "
+            f"changes of both sides: {args.set}, of this side: {args.this}"
         )
         speedups = {}
         for method in args.methods:
             pacers = time_method(method, sides, args, folder)
             for side in sides:
                 print(summary(method, side.label, pacers[side.label]), flush=True)
-            cfg = run_config(here, method, args, args.set)
+            cfg = run_config(here, method, args, [*args.set, *args.this])
             updates_per_step = cfg.buffer.sample_reuse / cfg.buffer.batch_size
-            bound = 1 / (plain_update_s(method) * updates_per_step)
+            plain_s = plain_update_s(method, tuple(cfg.env.modalities))
+            bound = 1 / (plain_s * updates_per_step)
             this = statistics.median(rates(pacers["this"]))
+            update_s = update_s_per_update(pacers["this"], updates_per_step)
+            sample_s = update_s_per_update(pacers["this"], updates_per_step, column=3)
             print(
                 f"{method:>4} bound: {bound:6.1f} env steps/CPU-s with plain-PyTorch updates "
-                f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%"
+                f"alone ({updates_per_step:g} per step); this loop at {100 * this / bound:.0f}%; "
+                f"update {1e3 * update_s:.2f} ms against plain {1e3 * plain_s:.2f} ms "
+                f"({update_s / plain_s:.2f}x; {1e3 * sample_s:.2f} ms of it replay sampling, "
+                f"which plain does not do: {(update_s - sample_s) / plain_s:.2f}x without), the "
+                f"rest of the loop {1e3 * rest_s_per_step(pacers['this']):.2f} ms per env step"
             )
             if args.base:
                 ratios = [

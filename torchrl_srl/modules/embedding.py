@@ -108,6 +108,12 @@ class MultimodalEncoder(TensorDictModuleBase):
             self.add_module(m, _ENCODERS[m](embedding_dim))
         self.in_keys = [obs_keys.get(m, m) for m in self.modalities]
         self.out_keys = [out_key]
+        # (modality, key, feature shape) per modality, looked up once: embed() runs per env
+        # step and several times per update.
+        self._plan = tuple(
+            (m, key, FEATURE_SHAPES[m])
+            for m, key in zip(self.modalities, self.in_keys, strict=True)
+        )
 
     @property
     def encoders(self) -> dict[str, nn.Module]:
@@ -117,9 +123,8 @@ class MultimodalEncoder(TensorDictModuleBase):
     def embed(self, observations: Sequence[torch.Tensor]) -> torch.Tensor:
         """Embed one tensor per modality (in ``self.modalities`` order); checks shapes and dtypes."""
         total = None
-        for modality, key, obs in zip(self.modalities, self.in_keys, observations, strict=True):
-            shape = FEATURE_SHAPES[modality]
-            if tuple(obs.shape[-len(shape) :]) != shape:
+        for (modality, key, shape), obs in zip(self._plan, observations, strict=True):
+            if obs.shape[-len(shape) :] != shape:
                 raise ValueError(
                     f"{key!r} must have trailing shape {shape} ({modality}), got {tuple(obs.shape)}"
                 )
@@ -127,9 +132,10 @@ class MultimodalEncoder(TensorDictModuleBase):
                 raise ValueError(
                     f"{key!r} must be uint8 in [0, 255] (the encoder scales it), got {obs.dtype}"
                 )
-            encoded = getattr(self, modality)(obs)
+            # The registered encoder (one set later by assignment too), without __getattr__.
+            encoded = self._modules[modality](obs)
             total = encoded if total is None else total + encoded
-        return total / len(self.modalities)
+        return total / len(self._plan)
 
     def read(self, tensordict: TensorDictBase, prefix: tuple[str, ...] = ()) -> list[torch.Tensor]:
         """The observation tensors under ``prefix`` (e.g. ``("next",)``), with a clear KeyError."""
@@ -313,18 +319,21 @@ class ReuseEmbedding(TensorDictModuleBase):
             return "detached"
         return "other"
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        key = self.out_keys[0]
-        embedding = tensordict.get(key, None) if _REUSING.get() else None
+    def embedding(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The embedding :meth:`forward` writes, returned instead of written (for callers that
+        go on with tensors, e.g. :class:`~torchrl_srl.objectives.DoubleDQNLoss`)."""
+        embedding = tensordict.get(self.out_keys[0], None) if _REUSING.get() else None
         if embedding is not None:
             parameter_set = self._parameter_set()
             if parameter_set == "live":
-                return tensordict
+                return embedding
             if parameter_set == "detached":
-                tensordict.set(key, embedding.detach())
-                return tensordict
+                return embedding.detach()
         # The encoder's own forward, without a second module call.
-        tensordict.set(key, self.encoder.embed(self.encoder.read(tensordict)))
+        return self.encoder.embed(self.encoder.read(tensordict))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.embedding(tensordict))
         return tensordict
 
 
