@@ -37,12 +37,12 @@ def test_real_torcs_without_the_camera_takes_its_own_table_not_the_stand_ins():
 
 def test_a_setting_without_its_table_stops_naming_the_file_and_the_command():
     with pytest.raises(ValueError) as error:
-        shared_table(_launch_cfg("torcs", ["pixels", "track", "car"]), CONFIG_DIR)
+        shared_table(_launch_cfg("torcs", ["car", "pixels"]), CONFIG_DIR)
     message = str(error.value)
     assert "\n" not in message
-    assert "coefs/torcs_pixels_track_car.yaml" in message
+    assert "coefs/torcs_pixels_car.yaml" in message
     assert "python -m torchrl_srl.experiments.calibrate --tracks torcs" in message
-    assert "--modalities pixels,track,car" in message
+    assert "--modalities pixels,car" in message
 
 
 def test_an_experiment_without_shared_coefs_has_none():
