@@ -57,6 +57,9 @@ class BaseUpdater:
 
     #: the actions its agent takes: the env's ``actions`` (``discrete`` or ``continuous``)
     actions = "discrete"
+    #: whether its model's own ``policy`` explores (an actor's entropy), rather than an
+    #: epsilon-greedy policy on its Q-network (``rl.epsilon``)
+    explores_by_policy = False
 
     def __init__(
         self,

@@ -46,6 +46,7 @@ class SACUpdater(BaseUpdater):
     """
 
     actions = "continuous"
+    explores_by_policy = True  # SACModel's policy samples the actor's TanhNormal
 
     def __init__(
         self,
