@@ -35,9 +35,9 @@ from torchrl_srl.diagnostics import diagnose_rollouts, replay_sample
 from torchrl_srl.envs.constants import STATE_KEY
 from torchrl_srl.methods.updater import Updater
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.agent import run_env_kwargs
 from torchrl_srl.training.evaluation import Evaluator
 from torchrl_srl.training.factory import make_env
-from torchrl_srl.training.loop import run_env_kwargs
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "recipes" / "config"
 CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}

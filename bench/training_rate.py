@@ -50,15 +50,22 @@ from hydra import compose, initialize_config_dir
 METHODS = ("rl", "sim", "alt")
 #: Where ``train()`` lives: the current layout first, then the one before ``training/``.
 LOOP_MODULES = ("torchrl_srl.training.loop", "torchrl_srl.integration.training")
+#: Where the current layout's ``train()`` builds its run: the ``Run`` (its collector) and the
+#: agent (the method registry); a loop before them built everything itself.
+RUN_MODULES = ("torchrl_srl.training.run", "torchrl_srl.training.agent")
 CONFIG_DIR = "recipes/config"
 #: Far beyond any run of this bench: no evaluation, no checkpoint, no end by budget.
 NEVER = 10**9
 
 
+def _exists(root: Path, name: str) -> bool:
+    return (root / (name.replace(".", "/") + ".py")).exists()
+
+
 def loop_module_name(root: Path) -> str:
     """The dotted name of the module holding ``train()`` in the checkout at ``root``."""
     for name in LOOP_MODULES:
-        if (root / (name.replace(".", "/") + ".py")).exists():
+        if _exists(root, name):
             return name
     raise SystemExit(f"no training loop at {root}: looked for {LOOP_MODULES}")
 
@@ -152,13 +159,13 @@ class Pacer:
             raise RuntimeError("a training run failed") from self.error
 
 
-def updater_class(loop, method: str) -> type:
-    """The class whose ``run`` the loop's ``train()`` calls for ``method``: the one its method
+def updater_class(side: Side, method: str) -> type:
+    """The class whose ``run`` the side's ``train()`` calls for ``method``: the one its method
     registry names, or (loops before that) the loop module's ``Updater``."""
-    methods = getattr(loop, "METHODS", None)
+    methods = getattr(side.builder("METHODS"), "METHODS", None)
     if methods is not None and hasattr(methods.get(method), "updater"):
         return methods.get(method).updater
-    return loop.Updater
+    return side.loop.Updater
 
 
 def timed(method, pacer: Pacer, total: str):
@@ -220,7 +227,18 @@ class Side:
     def __init__(self, label: str, root: Path, revision: Revision | None = None) -> None:
         self.label, self.root, self.revision = label, root, revision
         name = loop_module_name(root)
-        self.loop = revision.load([name])[name] if revision else importlib.import_module(name)
+        names = [name, *(other for other in RUN_MODULES if _exists(root, other))]
+        if revision:
+            loaded = revision.load(names)
+        else:
+            loaded = {other: importlib.import_module(other) for other in names}
+        self.loop = loaded[name]
+        #: the modules ``train()`` builds its run with, the run's own first
+        self.modules = [loaded[other] for other in names[1:]] + [self.loop]
+
+    def builder(self, attribute: str):
+        """The module whose ``attribute`` ``train()`` uses (the loop's where none has it)."""
+        return next((m for m in self.modules if hasattr(m, attribute)), self.loop)
 
     def active(self):
         return self.revision.active() if self.revision else contextlib.nullcontext()
@@ -234,22 +252,23 @@ def time_method(method: str, sides: list[Side], args, folder: Path) -> dict[str,
         cfg = run_config(side.root, method, args, extra)
         first = max(cfg.collector.init_random_steps, cfg.buffer.min_size) + args.block
         pacer = pacers[side.label] = Pacer(first, args.block, args.rounds)
-        updater = updater_class(side.loop, method)
-        collector = "make_collector" if hasattr(side.loop, "make_collector") else "Collector"
+        updater = updater_class(side, method)
+        builder = side.builder("make_collector")
+        collector = "make_collector" if hasattr(builder, "make_collector") else "Collector"
         # (object, attribute, its own value or None where it inherits one), to put back after.
         # The updater's run and, where it has one (BaseUpdater.sample), its replay sampling.
         timings = {"run": "update_s", "sample": "sample_s"}
         timings = {name: total for name, total in timings.items() if hasattr(updater, name)}
         saved[side.label] = [
-            (side.loop, collector, getattr(side.loop, collector)),
+            (builder, collector, getattr(builder, collector)),
             *((updater, name, vars(updater).get(name)) for name in timings),
         ]
         for name, total in timings.items():
             setattr(updater, name, timed(getattr(updater, name), pacer, total))
         # train() looks the collector up as it builds the run, in the run's first turn.
-        replaced = paced({collector: getattr(side.loop, collector)}, pacer)
+        replaced = paced({collector: getattr(builder, collector)}, pacer)
         for name, wrapper in replaced.items():
-            setattr(side.loop, name, wrapper)
+            setattr(builder, name, wrapper)
         run_dir = str(folder / f"{method}-{side.label}")
         threads[side.label] = threading.Thread(
             target=pacer.run, args=(side.loop.train, cfg, run_dir), daemon=True

@@ -5,7 +5,7 @@ import dataclasses
 
 from torchrl_srl.envs.procedural.camera import Camera
 from torchrl_srl.methods import METHODS, Updater
-from torchrl_srl.training import loop
+from torchrl_srl.training import run
 
 
 def record_updaters(monkeypatch) -> list:
@@ -44,12 +44,12 @@ def record_evaluations(monkeypatch) -> list:
     """A copy of the parameters train() hands the evaluator, per evaluation."""
     given = []
 
-    class Recorded(loop.Evaluator):
+    class Recorded(run.Evaluator):
         def __call__(self, state, live_model):
             given.append(copy.deepcopy(state))
             return super().__call__(state, live_model)
 
-    monkeypatch.setattr(loop, "Evaluator", Recorded)
+    monkeypatch.setattr(run, "Evaluator", Recorded)
     return given
 
 

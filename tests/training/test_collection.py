@@ -7,9 +7,10 @@ import torch
 from torchrl.collectors import Collector
 
 from torchrl_srl.modules import make_srl_model
+from torchrl_srl.training.agent import run_env_kwargs
 from torchrl_srl.training.collection import EpisodeCollector, make_collector, torchrl_collector
 from torchrl_srl.training.factory import make_env, make_exploration_policy
-from torchrl_srl.training.loop import _POLICY_OUTPUTS, run_env_kwargs
+from torchrl_srl.training.run import POLICY_OUTPUTS
 
 
 def _setup(load, modalities, num_envs=1, *overrides):
@@ -29,7 +30,7 @@ def _setup(load, modalities, num_envs=1, *overrides):
 def _chunks(collector, count):
     chunks, states = [], []
     for chunk in collector:
-        chunks.append(chunk.exclude(*_POLICY_OUTPUTS))
+        chunks.append(chunk.exclude(*POLICY_OUTPUTS))
         states.append(torch.get_rng_state())
         if len(chunks) == count:
             return chunks, states

@@ -4,7 +4,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from torchrl_srl.training.loop import _episode_records
+from torchrl_srl.training.run import episode_records
 
 
 def chunk(traj_ids, rewards, done):
@@ -25,7 +25,7 @@ def test_each_complete_episode_gives_its_length_mean_and_total_reward():
         rewards=[1.0, 2.0, 6.0, -1.0, 0.5, 4.0, 4.0],
         done=[False, False, True, False, True, False, False],
     )
-    records = _episode_records(batch, env_steps=120)
+    records = episode_records(batch, env_steps=120)
     assert records == [
         {"env_steps": 120, "length": 3, "mean_reward": 3.0, "total_reward": 9.0},
         {"env_steps": 120, "length": 2, "mean_reward": -0.25, "total_reward": -0.5},
@@ -39,6 +39,6 @@ def test_episodes_of_several_cars_are_told_apart_by_their_trajectory_ids():
         rewards=[2.0, 2.0, 1.0, 2.0, 3.0],
         done=[False, True, False, False, True],
     )
-    records = _episode_records(batch, env_steps=5)
+    records = episode_records(batch, env_steps=5)
     assert [(r["length"], r["mean_reward"]) for r in records] == [(3, 2.0), (2, 2.0)]
     assert sum(r["total_reward"] for r in records) == pytest.approx(10.0)

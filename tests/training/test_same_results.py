@@ -10,7 +10,7 @@ import torch
 
 from torchrl_srl.methods import sampling
 from torchrl_srl.objectives import dqn, qfix
-from torchrl_srl.training import factory, loop
+from torchrl_srl.training import factory, run
 from torchrl_srl.training.collection import torchrl_collector
 from torchrl_srl.training.loop import train
 
@@ -34,7 +34,7 @@ def _without_speedups(monkeypatch) -> None:
         torch.optim, "Adam", lambda params, foreach=None, **kw: adam(params, foreach=False, **kw)
     )
     monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
-    monkeypatch.setattr(loop, "make_collector", torchrl_collector)  # before EpisodeCollector
+    monkeypatch.setattr(run, "make_collector", torchrl_collector)  # before EpisodeCollector
     for module in (dqn, qfix, factory):  # the networks' own modules
         monkeypatch.setattr(module, "tensor_q_network", lambda *args, **kwargs: None)
     monkeypatch.setattr(sampling, "is_plain_uniform", lambda replay_buffer: False)

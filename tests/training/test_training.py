@@ -6,7 +6,7 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from tests.training.spies import record_evaluations, record_rendered_frames, record_updaters
-from torchrl_srl.training import loop
+from torchrl_srl.training import agent
 from torchrl_srl.training.loop import train
 
 VECTOR_ONLY = "env.modalities=[track,car]"
@@ -105,12 +105,12 @@ def test_random_shift_shifts_every_update_batch_and_nothing_else(
 ):
     shifted = []  # the leading shape of each batch of frames shifted
 
-    class Recorded(loop.RandomShift):
+    class Recorded(agent.RandomShift):
         def _apply_transform(self, images):
             shifted.append(images.shape[:-3])
             return super()._apply_transform(images)
 
-    monkeypatch.setattr(loop, "RandomShift", Recorded)
+    monkeypatch.setattr(agent, "RandomShift", Recorded)
     cfg = smoke_config("rl_torcs", "buffer.sample_reuse=2", f"buffer.random_shift={shift}")
     result = train(cfg, run_dir=tmp_path)
     assert result["num_updates"] > 0
@@ -153,7 +153,7 @@ def test_a_run_says_at_its_start_which_simulator_tracks_and_sensors_it_uses(
     smoke_config, tmp_path, caplog
 ):
     cfg = smoke_config("rl_torcs", VECTOR_ONLY, "total_steps=100", "eval.steps=10")
-    with caplog.at_level("INFO", logger="torchrl_srl.training.loop"):
+    with caplog.at_level("INFO", logger="torchrl_srl.training.run"):
         train(cfg, run_dir=tmp_path)
     assert (
         "rl on the procedural stand-in: train on track1, test on track2, track3, track4, "

@@ -11,7 +11,8 @@ from tests.training.spies import record_updaters
 from torchrl_srl.envs.specs import random_transitions
 from torchrl_srl.methods import METHODS, Updater
 from torchrl_srl.modules import make_srl_model
-from torchrl_srl.training.loop import make_updater, train
+from torchrl_srl.training.agent import make_updater
+from torchrl_srl.training.loop import train
 from torchrl_srl.training.pretraining import _pretrain
 
 VECTOR_ONLY = "env.modalities=[track,car]"
@@ -96,7 +97,7 @@ def test_srl_qfix_actions_chooses_which_action_values_qfix_holds(
 def test_auto_qfix_coef_is_measured_on_the_drift_of_a_whole_srl_phase(
     smoke_config, tmp_path, monkeypatch
 ):
-    from torchrl_srl.training import loop
+    from torchrl_srl.training import run
 
     measured = []
 
@@ -104,7 +105,7 @@ def test_auto_qfix_coef_is_measured_on_the_drift_of_a_whole_srl_phase(
         measured.append(experiences.shape[0] // batch_size)
         return 0.5, 1.0, 2.0
 
-    monkeypatch.setattr(loop, "calibrate_qfix_coef", spy)
+    monkeypatch.setattr(run, "calibrate_qfix_coef", spy)
     cfg = smoke_config("alt_torcs", VECTOR_ONLY, "srl.alt_phase_updates=100")
     train(cfg, run_dir=tmp_path)
     assert measured == [100]  # one phase of srl.alt_phase_updates updates, once

@@ -27,7 +27,7 @@ from torchrl_srl.experiments.status import EXPORTED_MARK as EXPORTED_BEST
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.evaluation import Evaluator
 from torchrl_srl.training.factory import available_modalities, make_env
-from torchrl_srl.training.loop import build_model, run_env_kwargs
+from torchrl_srl.training.agent import build_model, run_env_kwargs
 
 PARAMETERS = ("best", "final")
 

@@ -32,9 +32,10 @@ from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import calibrate_coefficients, embedding_gradient_norms
 from torchrl_srl.run_lock import RunLock
+from torchrl_srl.training.agent import dynamic_settings, make_updater, replay_transform
 from torchrl_srl.training.checkpoint import Checkpointer
 from torchrl_srl.training.factory import check_track
-from torchrl_srl.training.loop import dynamic_settings, make_updater, replay_transform, train
+from torchrl_srl.training.loop import train
 from torchrl_srl.training.resume import (
     CONFIG_FILE,
     check_records,
