@@ -7,8 +7,7 @@ import pytest
 
 from tests.training.conftest import load_config
 from torchrl_srl.diagnostics.__main__ import main as diagnose_main
-from torchrl_srl.diagnostics.saved import evaluate_run
-from torchrl_srl.experiments.evaluate import main
+from torchrl_srl.experiments.evaluate import evaluate_run, main
 from torchrl_srl.experiments.export import export_run
 from torchrl_srl.training import train
 

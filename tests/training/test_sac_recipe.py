@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from torchrl_srl.diagnostics.saved import evaluate_run
+from torchrl_srl.experiments.evaluate import evaluate_run
 from torchrl_srl.training.loop import train
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -2,6 +2,10 @@
 
 Prints one row per figure and one column per track (the training track first), or with
 ``--json`` one line per test track in the shape of an ``eval.jsonl`` record's ``diagnostics``.
+
+The one module of the package above the harness: a command-line face over
+:func:`torchrl_srl.experiments.evaluate.diagnose_run`, which rebuilds the saved run. The
+package's other modules are metrics only and import neither ``training`` nor ``experiments``.
 """
 
 from __future__ import annotations
@@ -9,8 +13,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from torchrl_srl.diagnostics.saved import PARAMETERS, diagnose_run
 from torchrl_srl.errors import input_errors
+from torchrl_srl.experiments.evaluate import PARAMETERS, diagnose_run
 
 
 def main(argv: list[str] | None = None) -> None:
