@@ -1,10 +1,9 @@
 """Representation diagnostics: linear probes, KNN-MSE and GTC of the embedding vs. the true state.
 
-See docs/diagnostics.md. :func:`diagnose_rollouts` computes them for an evaluation,
-:func:`~torchrl_srl.experiments.evaluate.diagnose_run` for a saved run
-(``python -m torchrl_srl.diagnostics <run dir>``). Metrics only: the package imports neither
-``torchrl_srl.training`` nor ``torchrl_srl.experiments`` (its command line, ``__main__``, drives
-a saved run through the latter).
+See docs/diagnostics.md. :func:`diagnose_rollouts` computes them for an evaluation, the saved-run
+driver ``experiments.evaluate.diagnose_run`` for a saved run (``python -m
+torchrl_srl.diagnostics <run dir>``). Metrics only: no module here but the command line
+(``__main__``) imports the harness (``training``) or the drivers (``experiments``).
 """
 
 from torchrl_srl.diagnostics.ground_truth import QUANTITIES, ground_truth
