@@ -34,7 +34,11 @@ def _without_speedups(monkeypatch) -> None:
         torch.optim, "Adam", lambda params, foreach=None, **kw: adam(params, foreach=False, **kw)
     )
     monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
-    monkeypatch.setattr(loop, "make_collector", torchrl_collector)  # before EpisodeCollector
+    monkeypatch.setattr(  # before EpisodeCollector
+        loop,
+        "make_collector",
+        lambda *args, torchrl_fast_paths, **kw: torchrl_collector(*args, **kw),
+    )
     for module in (dqn, qfix, factory):  # the networks' own modules
         monkeypatch.setattr(module, "tensor_q_network", lambda *args, **kwargs: None)
     monkeypatch.setattr(sampling, "is_plain_uniform", lambda replay_buffer: False)

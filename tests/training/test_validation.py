@@ -19,6 +19,7 @@ from torchrl_srl.training.validation import validate_config
         ("buffer.capacity=10", "buffer.capacity (10) must be >= buffer.min_size (64)"),
         ("optim.lr=abc", "optim.lr='abc': expected a positive number"),
         ("seed=abc", "seed='abc': expected a non-negative int"),
+        ("torchrl_fast_paths=maybe", "torchrl_fast_paths='maybe': expected true or false"),
         ("device=nonsense", "device='nonsense': expected a torch device"),
         ("optim.betas=[0.9]", "optim.betas=[0.9]: expected two numbers in [0, 1)"),
         ("checkpoint.interval_minutes=0", "checkpoint.interval_minutes=0: expected a positive"),

@@ -27,8 +27,13 @@ from typing import NamedTuple
 import torch
 from tensordict import LazyStackedTensorDict, TensorDict, TensorDictBase, is_tensor_collection
 from torchrl.data import Composite
-from torchrl.envs.common import _cache_value
-from torchrl.envs.utils import _make_compatible_policy, _terminated_or_truncated
+from torchrl.envs import EnvBase
+
+from torchrl_srl._torchrl_private import (
+    _cache_value,
+    _make_compatible_policy,
+    _terminated_or_truncated,
+)
 
 #: The smallest number of steps a recording allocates for at once (it doubles when full).
 _FIRST_CAPACITY = 64
@@ -56,10 +61,14 @@ class CompleteStepMixin:
     and dtypes. With ``run_type_checks`` EnvBase's own pass (with its dtype checks) runs; specs
     with keys deeper than one level, nested reward or done keys, or state entries, and input of
     any other structure (lazy stacks, tensorclasses, a nested observation missing from "next")
-    use TorchRL's ``step_mdp``."""
+    use TorchRL's ``step_mdp``. :func:`use_fast_paths` ``(env, False)`` runs EnvBase's own
+    ``step``, ``step_mdp`` and ``rollout`` throughout."""
+
+    #: False: every method here is EnvBase's (the config's ``torchrl_fast_paths=false``).
+    torchrl_fast_paths = True
 
     def _step_proc_data(self, next_tensordict_out: TensorDictBase) -> TensorDictBase:
-        if self.run_type_checks:
+        if self.run_type_checks or not self.torchrl_fast_paths:
             return super()._step_proc_data(next_tensordict_out)
         return next_tensordict_out
 
@@ -69,7 +78,8 @@ class CompleteStepMixin:
         through ``_step_proc_data``, becomes its ``"next"`` without the generic checks and
         merges; anything else goes through EnvBase's."""
         if (
-            type(tensordict) is not TensorDict
+            not self.torchrl_fast_paths
+            or type(tensordict) is not TensorDict
             or tensordict.batch_size != self.batch_size
             or tensordict.is_locked
         ):
@@ -90,8 +100,9 @@ class CompleteStepMixin:
 
     @property
     def _step_mdp(self):
-        plan = self._next_root_plan
-        return super()._step_mdp if plan is None else self._next_root
+        if not self.torchrl_fast_paths or self._next_root_plan is None:
+            return super()._step_mdp
+        return self._next_root
 
     @property
     @_cache_value
@@ -179,7 +190,8 @@ class CompleteStepMixin:
         ``auto_cast_to_device``, ``break_when_all_done``, ``set_truncated``, ``out``,
         ``storing_device``, post-step-mdp hooks and dynamic specs run TorchRL's loop."""
         generic = (
-            callback is not None
+            not self.torchrl_fast_paths
+            or callback is not None
             or actions is not None
             or auto_cast_to_device
             or break_when_all_done
@@ -244,6 +256,14 @@ class CompleteStepMixin:
         result = recording.result(return_contiguous)
         result.refine_names(..., "time")
         return result
+
+
+def use_fast_paths(env: EnvBase, enabled: bool) -> EnvBase:
+    """``env`` with :class:`CompleteStepMixin`'s fast paths on, or off (``enabled=False``:
+    EnvBase's ``step``, ``step_mdp`` and ``rollout``); an env without them as it is."""
+    if isinstance(env, CompleteStepMixin):
+        env.torchrl_fast_paths = bool(enabled)
+    return env
 
 
 class _Recording:

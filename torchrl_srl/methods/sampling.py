@@ -16,7 +16,8 @@ from __future__ import annotations
 
 from tensordict import TensorDictBase
 from torchrl.data import LazyTensorStorage, RandomSampler, TensorDictReplayBuffer
-from torchrl.data.replay_buffers.storages.utils import _collate_id
+
+from torchrl_srl._torchrl_private import _collate_id
 
 
 def is_plain_uniform(replay_buffer) -> bool:

@@ -110,6 +110,7 @@ class Updater(BaseUpdater):
         reward_scale: float = 1.0,
         compile: bool = False,
         precision: str = "fp32",
+        torchrl_fast_paths: bool = True,
     ) -> None:
         super().__init__(
             method,
@@ -150,9 +151,10 @@ class Updater(BaseUpdater):
             reward_scale=reward_scale,
             compile=compile,
             precision=precision,
+            torchrl_fast_paths=torchrl_fast_paths,
         )
         self.alt_phase_updates = alt_phase_updates
-        self.dqn = make_dqn_loss(model, gamma=gamma)
+        self.dqn = make_dqn_loss(model, gamma=gamma, torchrl_fast_paths=torchrl_fast_paths)
         self.target_updater = HardUpdate(
             self.dqn, value_network_update_interval=target_update_interval
         )

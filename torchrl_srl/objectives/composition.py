@@ -21,7 +21,7 @@ from collections.abc import Mapping
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torch import nn
-from torchrl.objectives import LossModule
+from torchrl.objectives import DQNLoss, LossModule
 
 from torchrl_srl.modules.embedding import TransitionEncoder, reusing_embeddings
 from torchrl_srl.modules.model import SRLModel
@@ -48,15 +48,21 @@ def unique_parameters(*modules: nn.Module) -> list[nn.Parameter]:
 
 
 def make_dqn_loss(
-    model: SRLModel, *, gamma: float = PAPER_GAMMA, loss_function: str = "l2"
-) -> DoubleDQNLoss:
+    model: SRLModel,
+    *,
+    gamma: float = PAPER_GAMMA,
+    loss_function: str = "l2",
+    torchrl_fast_paths: bool = True,
+) -> DQNLoss:
     """Double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head: TorchRL's
-    ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`).
+    ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`), or TorchRL's
+    own ``DQNLoss(double_dqn=True, delay_value=True)`` (``torchrl_fast_paths=False``).
 
     Build ``HardUpdate``/``SoftUpdate`` on the returned loss (it owns the target parameters).
     """
-    loss = DoubleDQNLoss(
-        model.q_network, action_space=model.action_spec, loss_function=loss_function
+    stock = dict(double_dqn=True, delay_value=True) if not torchrl_fast_paths else {}
+    loss = (DQNLoss if stock else DoubleDQNLoss)(
+        model.q_network, action_space=model.action_spec, loss_function=loss_function, **stock
     )
     loss.make_value_estimator(gamma=gamma)
     return loss

@@ -48,8 +48,9 @@ from torch import nn
 from torchrl.data import TensorSpec
 from torchrl.modules import QValueModule
 from torchrl.objectives import DQNLoss
-from torchrl.objectives.utils import _select_action_value, distance_loss
+from torchrl.objectives.utils import distance_loss
 
+from torchrl_srl._torchrl_private import _select_action_value
 from torchrl_srl.modules.model import tensor_q_network
 
 

@@ -104,10 +104,12 @@ class EpisodeCollector:
             self.env.close()
 
 
-def make_collector(env: EnvBase, policy, *, init_random_frames: int, device) -> object:
+def make_collector(
+    env: EnvBase, policy, *, init_random_frames: int, device, torchrl_fast_paths: bool = True
+) -> object:
     """The training loop's collector of whole episodes: :class:`EpisodeCollector` for one car,
-    :func:`torchrl_collector` for several."""
-    if tuple(env.batch_size) in ONE_CAR:
+    :func:`torchrl_collector` for several, or always (``torchrl_fast_paths=False``)."""
+    if torchrl_fast_paths and tuple(env.batch_size) in ONE_CAR:
         return EpisodeCollector(env, policy, init_random_frames=init_random_frames)
     return torchrl_collector(env, policy, init_random_frames=init_random_frames, device=device)
 

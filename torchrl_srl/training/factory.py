@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -13,6 +12,7 @@ from torchrl.envs import EnvBase, SerialEnv
 from torchrl.modules import EGreedyModule
 
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
+from torchrl_srl.envs.fastpath import use_fast_paths
 from torchrl_srl.envs.rules import TerminationRules
 from torchrl_srl.modules.model import tensor_q_network
 from torchrl_srl.registry import Registry
@@ -31,13 +31,14 @@ class EnvSettings:
     device: str | torch.device
     runoff_m: float  # the stand-in's barrier; TORCS's tracks have walls of their own
     actions: str = "discrete"  # or "continuous": steering, acceleration/brake in [-1, 1]
+    torchrl_fast_paths: bool = True  # False: EnvBase's own step and rollout
 
 
 def make_procedural_env(track: str, settings: EnvSettings) -> EnvBase:
     """The stand-in: all ``num_envs`` cars batched in one env."""
     from torchrl_srl.envs.procedural import ProceduralRacingEnv
 
-    return ProceduralRacingEnv(
+    env = ProceduralRacingEnv(
         track,
         batch_size=settings.num_envs,
         pixels=settings.pixels,
@@ -47,6 +48,7 @@ def make_procedural_env(track: str, settings: EnvSettings) -> EnvBase:
         runoff_m=settings.runoff_m,
         actions=settings.actions,
     )
+    return use_fast_paths(env, settings.torchrl_fast_paths)
 
 
 def make_torcs_env(track: str, settings: EnvSettings) -> EnvBase:
@@ -56,15 +58,17 @@ def make_torcs_env(track: str, settings: EnvSettings) -> EnvBase:
 
     # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
     # mode); leave "pixels" out of env.modalities for the fast console backend.
-    make_one = functools.partial(
-        TorcsEnv,
-        track,
-        pixels=settings.pixels,
-        frame_skip=settings.frame_skip,
-        rules=settings.rules,
-        device=settings.device,
-        actions=settings.actions,
-    )
+    def make_one() -> EnvBase:
+        env = TorcsEnv(
+            track,
+            pixels=settings.pixels,
+            frame_skip=settings.frame_skip,
+            rules=settings.rules,
+            device=settings.device,
+            actions=settings.actions,
+        )
+        return use_fast_paths(env, settings.torchrl_fast_paths)
+
     return make_one() if settings.num_envs == 1 else SerialEnv(settings.num_envs, make_one)
 
 
@@ -104,15 +108,24 @@ def make_env(
     seed: int | None = None,
     runoff_m: float = 5.0,
     actions: str = "discrete",
+    torchrl_fast_paths: bool = True,
 ) -> EnvBase:
     """``num_envs`` cars on ``track`` with the registered ``backend`` (:data:`ENV_BACKENDS`),
     observing ``pixels`` when the modalities include it; seeded when ``seed`` is given. ``actions``: ``"discrete"`` (the six actions) or
-    ``"continuous"`` (steering, acceleration/brake)."""
+    ``"continuous"`` (steering, acceleration/brake). ``torchrl_fast_paths=False``: the
+    env steps and rolls out with EnvBase's own methods (:func:`~torchrl_srl.envs.fastpath.use_fast_paths`)."""
     factory = ENV_BACKENDS.get(backend)
     if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
         raise ValueError(f"env.num_envs must be a positive int, got {num_envs!r}")
     settings = EnvSettings(
-        num_envs, "pixels" in modalities, frame_skip, rules, device, runoff_m, actions
+        num_envs,
+        "pixels" in modalities,
+        frame_skip,
+        rules,
+        device,
+        runoff_m,
+        actions,
+        torchrl_fast_paths,
     )
     env = factory(track, settings)
     if seed is not None:

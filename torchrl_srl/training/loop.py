@@ -31,6 +31,7 @@ from omegaconf import DictConfig
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm.contrib.logging import logging_redirect_tqdm
 
+from torchrl_srl._torchrl_private import fast_paths
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.envs.augmentation import RandomShift
 from torchrl_srl.envs.rules import TerminationRules
@@ -88,6 +89,7 @@ def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
         runoff_m=cfg.env.runoff_m,
         # Run directories saved before env.actions existed hold discrete-action runs.
         actions=cfg.env.get("actions", "discrete"),
+        torchrl_fast_paths=fast_paths(cfg),
     )
 
 
@@ -212,6 +214,7 @@ def _train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         explore,
         init_random_frames=max(cfg.collector.init_random_steps - counters["env_steps"], 0),
         device=cfg.device,
+        torchrl_fast_paths=fast_paths(cfg),
     )
     if restored:
         set_rng_state(rng_before_collector)
@@ -372,6 +375,7 @@ def make_updater(
             compile=cfg.compile,
             # Run directories saved before precision existed computed in fp32.
             precision=cfg.get("precision", "fp32"),
+            torchrl_fast_paths=fast_paths(cfg),
         )
     return updater_class(model, method, **(settings | overrides))
 

@@ -11,6 +11,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_srl._torchrl_private import FAST_PATHS_KEY
 from torchrl_srl.envs.constants import IMAGE_SIZE, PIXELS_KEY
 from torchrl_srl.methods.registry import METHODS
 from torchrl_srl.methods.updater import QFIX_ACTIONS
@@ -39,6 +40,8 @@ def validate_config(cfg: DictConfig) -> None:
     ):
         _expect(cfg, key, _is_int(_get(cfg, key)) and _get(cfg, key) >= 1, "a positive int")
     _expect(cfg, "seed", _is_int(cfg.seed) and cfg.seed >= 0, "a non-negative int")
+    fast = cfg.get(FAST_PATHS_KEY, True)
+    _expect(cfg, FAST_PATHS_KEY, isinstance(fast, bool), "true or false")
     samples = cfg.eval.diagnostics_samples
     if not _is_int(samples) or samples < 0:
         raise ValueError(f"eval.diagnostics_samples must be an int >= 0, got {samples!r}")

@@ -1,0 +1,63 @@
+"""``torchrl_fast_paths``: our replacements of TorchRL pieces (the env's step and rollout,
+EpisodeCollector, DoubleDQNLoss) and TorchRL's own (``EnvBase.step``/``rollout``,
+``Collector``, ``DQNLoss(double_dqn=True)``) give a fixed-seed run the same records and
+bitwise the same final parameters."""
+
+import json
+
+import pytest
+import torch
+from torchrl.collectors import Collector
+from torchrl.envs import EnvBase
+from torchrl.objectives import DQNLoss
+
+from torchrl_srl.objectives import DoubleDQNLoss
+from torchrl_srl.training import loop
+from torchrl_srl.training.collection import EpisodeCollector
+from torchrl_srl.training.loop import train
+
+#: Long enough for target updates and an evaluation; vector observations (the pixel encoder's
+#: maths are the same on both settings, only slower).
+SHORT_RUN = ("total_steps=300", "eval.interval_steps=200", "env.modalities=[track,car]")
+
+
+def _records(run_dir) -> list[list[dict]]:
+    records = [
+        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
+        for name in ("episodes.jsonl", "eval.jsonl")
+    ]
+    for record in (*records[0], *records[1]):
+        record.pop("run")  # the run directory
+    return records
+
+
+@pytest.mark.parametrize("method", ["rl_torcs", "sim_torcs", "alt_torcs"], ids=["rl", "sim", "alt"])
+def test_the_stock_torchrl_pieces_give_bitwise_the_fast_paths_records(
+    smoke_config, tmp_path, monkeypatch, method
+):
+    built = []
+    for name in ("make_env", "make_collector", "make_updater"):
+        original = getattr(loop, name)
+
+        def spy(*args, _original=original, **kwargs):
+            made = _original(*args, **kwargs)
+            built.append(made)
+            return made
+
+        monkeypatch.setattr(loop, name, spy)
+    for fast in (True, False):
+        cfg = smoke_config(method, *SHORT_RUN, f"torchrl_fast_paths={str(fast).lower()}")
+        train(cfg, run_dir=tmp_path / str(fast))
+    envs = [made for made in built if isinstance(made, EnvBase)]  # training's, then evaluation's
+    assert all(env.torchrl_fast_paths for env in envs[: len(envs) // 2])
+    assert not any(env.torchrl_fast_paths for env in envs[len(envs) // 2 :])
+    fast_updater, fast_collector, stock_updater, stock_collector = (
+        made for made in built if not isinstance(made, EnvBase)
+    )
+    assert type(fast_collector) is EpisodeCollector and type(stock_collector) is Collector
+    assert type(fast_updater.dqn) is DoubleDQNLoss and type(stock_updater.dqn) is DQNLoss
+    assert _records(tmp_path / "True") == _records(tmp_path / "False")
+    fast, stock = (torch.load(tmp_path / name / "model.pt") for name in ("True", "False"))
+    assert fast.keys() == stock.keys()
+    assert all(torch.equal(fast[name], stock[name]) for name in stock)
+    assert len(_records(tmp_path / "True")[1]) >= 1  # an evaluation ran
