@@ -1,11 +1,10 @@
 """alt (§III-B, eq. 10-11): SRL phases with Q-fix alternating with RL phases on the same batches.
 
-    python recipes/alt_torcs.py                      # the procedural stand-in, paper settings
-    python recipes/alt_torcs.py srl.qfix_coef=0      # alt without Q-fix
-    python recipes/alt_torcs.py env.backend=torcs env.train_track=g-track-1 \
-        'env.test_tracks=[e-track-2,e-track-3,e-track-4]' 'env.modalities=[track,car]'
-    python recipes/alt_torcs.py budget=smoke         # the whole pipeline in seconds
-    python recipes/alt_torcs.py resume=runs/alt_torcs/<date>/<time>
+python recipes/alt_torcs.py                      # the procedural stand-in, paper settings
+python recipes/alt_torcs.py srl.qfix_coef=0      # alt without Q-fix
+python recipes/alt_torcs.py tracks=torcs 'env.modalities=[track,car]'  # real TORCS
+python recipes/alt_torcs.py budget=smoke         # the whole pipeline in seconds
+python recipes/alt_torcs.py resume=runs/alt_torcs/<date>/<time>
 """
 
 import hydra

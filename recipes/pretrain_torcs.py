@@ -2,6 +2,7 @@
 
 python recipes/pretrain_torcs.py                          # srl+rl pre-training, then alt
 python recipes/pretrain_torcs.py pretrain.objective=srl method=fixed
+python recipes/pretrain_torcs.py tracks=torcs  # real TORCS: collect on forza
 python recipes/pretrain_torcs.py method=rl budget=smoke
 """
 

@@ -2,6 +2,7 @@
 
 python recipes/rl_torcs.py                       # the procedural stand-in, paper settings
 python recipes/rl_torcs.py buffer.sample_reuse=32  # §V's experience-reuse study
+python recipes/rl_torcs.py tracks=torcs 'env.modalities=[track,car]'  # real TORCS, console mode
 python recipes/rl_torcs.py budget=smoke
 """
 

@@ -3,6 +3,7 @@ actions (steering, acceleration/brake), one step per batch. The paper's stated f
 
 python recipes/sac_torcs.py                      # the procedural stand-in
 python recipes/sac_torcs.py srl.terms=[]         # plain SAC on the same encoder
+python recipes/sac_torcs.py tracks=torcs 'env.modalities=[track,car]'  # real TORCS, console mode
 python recipes/sac_torcs.py budget=smoke
 """
 

@@ -2,6 +2,7 @@
 
 python recipes/sim_torcs.py                      # the procedural stand-in, paper settings
 python recipes/sim_torcs.py srl.srl_coef=0.05    # §V's sensitivity study
+python recipes/sim_torcs.py tracks=torcs 'env.modalities=[track,car]'  # real TORCS, console mode
 python recipes/sim_torcs.py budget=smoke
 """
 

@@ -86,3 +86,22 @@ def test_a_directory_argument_naming_a_file_is_a_short_message(tmp_path, script,
     lines = result.stderr.strip().splitlines()
     assert len(lines) <= 3 and "is a file: expected a directory" in lines[0], result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize(
+    ("script", "argument"),
+    [
+        ("rl_torcs.py", "env.backend=torcs"),
+        ("reproduce.py", "track_set=torcs"),
+        ("reproduce.py", "env.backend=torcs"),
+    ],
+)
+def test_the_simulator_has_one_spelling_the_others_name_it(tmp_path, script, argument):
+    command = [sys.executable, str(ROOT / "recipes" / script), argument]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    result = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) <= 3 and "Traceback" not in result.stderr, result.stderr
+    assert lines[0].startswith(f"error: {argument}:") and "e.g. tracks=torcs" in lines[0]
+    assert list(tmp_path.iterdir()) == []

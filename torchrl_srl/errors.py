@@ -85,8 +85,27 @@ def refuse_files_as_directories(arguments: list[str]) -> None:
             raise ValueError(f"{key}={value!r} is a file: expected a directory (or one to create)")
 
 
+#: Command-line keys that once chose the simulator; ``tracks=<name>`` does now, everywhere.
+SIMULATOR_KEYS = ("env.backend", "track_set")
+
+
+def refuse_other_simulator_spellings(arguments: list[str]) -> None:
+    """``ValueError`` for an ``env.backend=`` or ``track_set=`` argument: the simulator (its
+    backend and track pool) is the ``tracks`` config group's choice, in recipes and
+    ``reproduce.py`` alike (``recipes/config/tracks/<name>.yaml``)."""
+    for argument in arguments:
+        key, equals, value = argument.partition("=")
+        if equals and key.lstrip("+~") in SIMULATOR_KEYS:
+            name = value.strip("'\"") or "torcs"
+            raise ValueError(
+                f"{argument}: the simulator is picked with tracks=<name> "
+                f"(recipes/config/tracks/<name>.yaml), e.g. tracks={name}"
+            )
+
+
 def run_main(main: Callable[[], None]) -> None:
     """A command's Hydra ``main``, after the checks Hydra's start-up would come before."""
     with input_errors():
         refuse_files_as_directories(sys.argv[1:])
+        refuse_other_simulator_spellings(sys.argv[1:])
     main()

@@ -182,7 +182,7 @@ def test_the_relaunch_command_names_the_track_set_and_sensors_the_folder_was_lau
         track_set="torcs",
     )
     assert relaunch_command(read_manifest(folder)) == (
-        "python recipes/reproduce.py experiment=fig3 budget=short seeds=2 track_set=torcs "
+        "python recipes/reproduce.py experiment=fig3 budget=short seeds=2 tracks=torcs "
         "'modalities=[track,car]'"
     )
     write_manifest(

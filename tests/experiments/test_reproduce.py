@@ -95,7 +95,7 @@ def test_the_cluster_launcher_runs_the_same_jobs_with_submitits_local_executor(t
 
 
 def test_a_setting_without_its_c_i_table_stops_in_one_line_before_writing_anything(tmp_path):
-    launched = _reproduce(tmp_path, "experiment=fig3", "track_set=torcs", "modalities=[pixels,car]")
+    launched = _reproduce(tmp_path, "experiment=fig3", "tracks=torcs", "modalities=[pixels,car]")
     assert launched.returncode != 0
     assert "no c_i table" in launched.stderr
     assert "calibrate --tracks torcs --modalities pixels,car" in launched.stderr

@@ -99,7 +99,7 @@ def relaunch_command(manifest: DictConfig) -> str:
     ]
     track_set = manifest.get("track_set", "procedural")
     if track_set != "procedural":
-        words.append(f"track_set={track_set}")
+        words.append(f"tracks={track_set}")
     if manifest.get("modalities") is not None:
         words.append(f"'modalities=[{','.join(manifest.modalities)}]'")
     return " ".join(words)
