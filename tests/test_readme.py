@@ -1,4 +1,5 @@
-"""README.md's code blocks run as written.
+"""README.md's code blocks, and the python blocks of docs/extending.md, run as written; README
+stays short.
 
 Python blocks are executed, each in a fresh namespace (their shapes and step counts are kept tiny
 so that this stays fast). Shell lines that run a recipe compose its Hydra config with the line's
@@ -34,8 +35,22 @@ _TOP_LEVEL = (
 )
 
 
-def _blocks(language: str) -> list[str]:
-    return [body for lang, body in _BLOCK.findall(README) if lang == language]
+#: README is the front door: at most this many lines, the rest in docs/.
+README_MAX_LINES = 250
+
+
+def _blocks(language: str, text: str = README) -> list[str]:
+    return [body for lang, body in _BLOCK.findall(text) if lang == language]
+
+
+#: Documents whose python blocks run here (docs/torcs.md's need the real simulator).
+EXECUTED = [ROOT / "README.md", ROOT / "docs" / "extending.md"]
+#: (document, index) of every python block of those documents.
+PYTHON_BLOCKS = [
+    (document.relative_to(ROOT).as_posix(), index)
+    for document in EXECUTED
+    for index in range(len(_blocks("python", document.read_text())))
+]
 
 
 def _shell_lines() -> list[str]:
@@ -51,15 +66,20 @@ def _config_name(script: Path) -> str:
 
 
 def test_readme_has_python_and_shell_examples():
-    assert len(_blocks("python")) >= 3
+    assert len(_blocks("python")) >= 2
     assert any(line.startswith("python recipes/") for line in _shell_lines())
 
 
-@pytest.mark.parametrize("index", range(len(_blocks("python"))))
-def test_readme_python_block_runs(index, tmp_path, monkeypatch):
+def test_readme_is_short():
+    lines = len(README.splitlines())
+    assert lines <= README_MAX_LINES, f"README.md has {lines} lines, at most {README_MAX_LINES}"
+
+
+@pytest.mark.parametrize(("document", "index"), PYTHON_BLOCKS, ids=lambda x: str(x))
+def test_python_block_runs(document, index, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # whatever a block writes stays out of the checkout
-    code = _blocks("python")[index]
-    exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "__readme__"})
+    code = _blocks("python", (ROOT / document).read_text())[index]
+    exec(compile(code, f"{document} python block {index}", "exec"), {"__name__": "__readme__"})
 
 
 @pytest.mark.parametrize("line", _shell_lines())
