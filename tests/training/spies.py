@@ -2,6 +2,7 @@
 
 import copy
 import dataclasses
+import json
 
 from torchrl_srl.envs.procedural.camera import Camera
 from torchrl_srl.methods import METHODS, Updater
@@ -65,3 +66,15 @@ def record_rendered_frames(monkeypatch) -> set[bytes]:
 
     monkeypatch.setattr(Camera, "render", recording)
     return frames
+
+
+def run_records(run_dir) -> list[list[dict]]:
+    """A run's episode and evaluation records (``episodes.jsonl``, ``eval.jsonl``) without the
+    run directory each names, so that two runs' records compare."""
+    records = [
+        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
+        for name in ("episodes.jsonl", "eval.jsonl")
+    ]
+    for record in (*records[0], *records[1]):
+        record.pop("run")
+    return records

@@ -3,14 +3,13 @@ EpisodeCollector, DoubleDQNLoss) and TorchRL's own (``EnvBase.step``/``rollout``
 ``Collector``, ``DQNLoss(double_dqn=True)``) give a fixed-seed run the same records and
 bitwise the same final parameters."""
 
-import json
-
 import pytest
 import torch
 from torchrl.collectors import Collector
 from torchrl.envs import EnvBase
 from torchrl.objectives import DQNLoss
 
+from tests.training.spies import run_records
 from torchrl_srl.objectives import DoubleDQNLoss
 from torchrl_srl.training import loop
 from torchrl_srl.training.collection import EpisodeCollector
@@ -21,18 +20,8 @@ from torchrl_srl.training.loop import train
 SHORT_RUN = ("total_steps=300", "eval.interval_steps=200", "env.modalities=[track,car]")
 
 
-def _records(run_dir) -> list[list[dict]]:
-    records = [
-        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
-        for name in ("episodes.jsonl", "eval.jsonl")
-    ]
-    for record in (*records[0], *records[1]):
-        record.pop("run")  # the run directory
-    return records
-
-
 @pytest.mark.parametrize("method", ["rl_torcs", "sim_torcs", "alt_torcs"], ids=["rl", "sim", "alt"])
-def test_the_stock_torchrl_pieces_give_bitwise_the_fast_paths_records(
+def test_the_stock_torchrl_pieces_give_bitwise_the_fast_pathsrun_records(
     smoke_config, tmp_path, monkeypatch, method
 ):
     built = []
@@ -56,8 +45,8 @@ def test_the_stock_torchrl_pieces_give_bitwise_the_fast_paths_records(
     )
     assert type(fast_collector) is EpisodeCollector and type(stock_collector) is Collector
     assert type(fast_updater.dqn) is DoubleDQNLoss and type(stock_updater.dqn) is DQNLoss
-    assert _records(tmp_path / "True") == _records(tmp_path / "False")
+    assert run_records(tmp_path / "True") == run_records(tmp_path / "False")
     fast, stock = (torch.load(tmp_path / name / "model.pt") for name in ("True", "False"))
     assert fast.keys() == stock.keys()
     assert all(torch.equal(fast[name], stock[name]) for name in stock)
-    assert len(_records(tmp_path / "True")[1]) >= 1  # an evaluation ran
+    assert len(run_records(tmp_path / "True")[1]) >= 1  # an evaluation ran

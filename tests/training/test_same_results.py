@@ -3,11 +3,10 @@ chunks, EpisodeCollector for TorchRL's Collector, the Q-network on tensors in ac
 DQN and Q-fix, replay sampling without the buffer's own ``sample``) change no result: a fixed-seed ``alt`` run with them and one with each undone give
 the same episode and evaluation records and bitwise the same final parameters."""
 
-import json
-
 import pytest
 import torch
 
+from tests.training.spies import run_records
 from torchrl_srl.methods import sampling
 from torchrl_srl.objectives import dqn, qfix
 from torchrl_srl.training import factory, loop
@@ -16,16 +15,6 @@ from torchrl_srl.training.loop import train
 
 #: A short run with enough updates (34 of each phase) for both speed-ups to act.
 SHORT_RUN = ("total_steps=200", "buffer.sample_reuse=4", "env.max_episode_steps=60")
-
-
-def _records(run_dir) -> list[list[dict]]:
-    records = [
-        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
-        for name in ("episodes.jsonl", "eval.jsonl")
-    ]
-    for record in (*records[0], *records[1]):
-        record.pop("run")  # the run directory
-    return records
 
 
 def _without_speedups(monkeypatch) -> None:
@@ -59,7 +48,7 @@ def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(
     with monkeypatch.context() as patch:
         _without_speedups(patch)
         train(cfg, run_dir=tmp_path / "plain")
-    assert _records(tmp_path / "fast") == _records(tmp_path / "plain")
+    assert run_records(tmp_path / "fast") == run_records(tmp_path / "plain")
     fast = torch.load(tmp_path / "fast" / "model.pt")
     plain = torch.load(tmp_path / "plain" / "model.pt")
     assert fast.keys() == plain.keys()

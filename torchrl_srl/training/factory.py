@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -58,18 +59,22 @@ def make_torcs_env(track: str, settings: EnvSettings) -> EnvBase:
 
     # With pixels TorcsEnv runs GUI TORCS on its own Xvfb (about 20x slower than console
     # mode); leave "pixels" out of env.modalities for the fast console backend.
-    def make_one() -> EnvBase:
-        env = TorcsEnv(
-            track,
-            pixels=settings.pixels,
-            frame_skip=settings.frame_skip,
-            rules=settings.rules,
-            device=settings.device,
-            actions=settings.actions,
-        )
-        return use_fast_paths(env, settings.torchrl_fast_paths)
-
+    make_one = functools.partial(
+        TorcsEnv,
+        track,
+        pixels=settings.pixels,
+        frame_skip=settings.frame_skip,
+        rules=settings.rules,
+        device=settings.device,
+        actions=settings.actions,
+    )
+    if not settings.torchrl_fast_paths:  # each car's env, also inside a SerialEnv
+        make_one = functools.partial(_stock_paths, make_one)
     return make_one() if settings.num_envs == 1 else SerialEnv(settings.num_envs, make_one)
+
+
+def _stock_paths(make: Callable[[], EnvBase]) -> EnvBase:
+    return use_fast_paths(make(), False)
 
 
 #: ``env.backend`` -> a factory ``(track, EnvSettings) -> EnvBase``.
