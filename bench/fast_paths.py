@@ -10,7 +10,9 @@ Per piece, the fast and the stock side run the same work in blocks that alternat
 - ``collector``: whole episodes from ``EpisodeCollector`` and TorchRL's ``Collector``, acting
   epsilon-greedily (0.15) with an untrained model (both envs on their fast step);
 - ``dqn``: an ``rl`` update's loss, forward and backward at batch 16 through ``SRLLoss``
-  (``DoubleDQNLoss`` against ``DQNLoss(double_dqn=True)``).
+  (``DoubleDQNLoss`` against ``DQNLoss(double_dqn=True)``);
+- ``sample``: a batch of 16 from a full replay buffer of the default capacity (the direct
+  sampler against ``TensorDictReplayBuffer.sample``).
 
 Prints each side's median ms per unit (env step, or update) and ``<piece>_speedup=S``: the
 median over rounds of stock time / fast time (S > 1: the fast path is faster).
@@ -26,11 +28,13 @@ import time
 from collections.abc import Callable
 
 import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import HardUpdate
 
 from torchrl_srl.envs.fastpath import use_fast_paths
 from torchrl_srl.envs.procedural import ProceduralRacingEnv
 from torchrl_srl.envs.specs import random_transitions
+from torchrl_srl.methods import sampling
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.objectives import SRLLoss, make_dqn_loss, sum_losses
 from torchrl_srl.training.collection import EpisodeCollector, torchrl_collector
@@ -124,7 +128,27 @@ def dqn_updates(args) -> dict[str, Callable[[], int]]:
     return {side: (lambda side=side: run(side)) for side in SIDES}
 
 
-PIECES = {"step": steps, "rollout": rollouts, "collector": collectors, "dqn": dqn_updates}
+def samples(args) -> dict[str, Callable[[], int]]:
+    replay = TensorDictReplayBuffer(storage=LazyTensorStorage(20_000))
+    for seed in range(20):  # random_transitions makes at most 1000 at once
+        replay.extend(random_transitions(1000, MODALITIES, seed=seed).exclude("index"))
+    draws = {"fast": lambda: sampling.sample(replay, 16), "stock": lambda: replay.sample(16)}
+
+    def run(side: str) -> int:
+        for _ in range(args.block):
+            draws[side]()
+        return args.block
+
+    return {side: (lambda side=side: run(side)) for side in SIDES}
+
+
+PIECES = {
+    "step": steps,
+    "rollout": rollouts,
+    "collector": collectors,
+    "dqn": dqn_updates,
+    "sample": samples,
+}
 
 
 def main() -> None:
@@ -143,7 +167,7 @@ def main() -> None:
     )
     for piece in args.pieces:
         times = interleaved(PIECES[piece](args), args.rounds)
-        unit = "update" if piece == "dqn" else "env step"
+        unit = {"dqn": "update", "sample": "batch"}.get(piece, "env step")
         medians = ", ".join(f"{s} {statistics.median(times[s]):.3f} ms" for s in SIDES)
         speedup = statistics.median(
             s / f for f, s in zip(times["fast"], times["stock"], strict=True)

@@ -31,7 +31,8 @@ The fast paths and their stock equivalents (``docs/benchmarks.md`` measures each
 
 - ``CompleteStepMixin.step``/``rollout`` -> ``EnvBase.step``/``rollout``;
 - :class:`~torchrl_srl.training.collection.EpisodeCollector` -> TorchRL's ``Collector``;
-- :class:`~torchrl_srl.objectives.DoubleDQNLoss` -> ``DQNLoss(double_dqn=True, delay_value=True)``.
+- :class:`~torchrl_srl.objectives.DoubleDQNLoss` -> ``DQNLoss(double_dqn=True, delay_value=True)``;
+- :func:`~torchrl_srl.methods.sampling.sample` -> ``TensorDictReplayBuffer.sample``.
 """
 
 from torchrl.data.replay_buffers.storages.utils import _collate_id

@@ -14,9 +14,9 @@ compile: false
 # Its speed: docs/benchmarks.md (bench/training_rate.py --set precision=bf16).
 precision: fp32
 # true: our fast replacements of TorchRL pieces (the env's step and rollout, the one-car episode
-# collector, double DQN without parameter swaps); false: TorchRL's EnvBase.step/rollout,
-# Collector and DQNLoss(double_dqn=True). Same records (tests/training/test_fast_paths.py);
-# the gains: docs/benchmarks.md.
+# collector, double DQN without parameter swaps, replay sampling); false: TorchRL's
+# EnvBase.step/rollout, Collector, DQNLoss(double_dqn=True) and ReplayBuffer.sample. Same
+# records (tests/training/test_fast_paths.py); the gains: docs/benchmarks.md.
 torchrl_fast_paths: true
 run_dir: null            # null: Hydra's output directory (runs/<recipe>/<date>/<time>)
 resume: null             # a run directory: continue that run from its latest checkpoint

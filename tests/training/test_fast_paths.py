@@ -1,6 +1,7 @@
 """``torchrl_fast_paths``: our replacements of TorchRL pieces (the env's step and rollout,
-EpisodeCollector, DoubleDQNLoss) and TorchRL's own (``EnvBase.step``/``rollout``,
-``Collector``, ``DQNLoss(double_dqn=True)``) give a fixed-seed run the same records and
+EpisodeCollector, DoubleDQNLoss, the direct replay sampler) and TorchRL's own
+(``EnvBase.step``/``rollout``, ``Collector``, ``DQNLoss(double_dqn=True)``,
+``ReplayBuffer.sample``) give a fixed-seed run the same records and
 bitwise the same final parameters."""
 
 import pytest
@@ -45,6 +46,7 @@ def test_the_stock_torchrl_pieces_give_bitwise_the_fast_pathsrun_records(
     )
     assert type(fast_collector) is EpisodeCollector and type(stock_collector) is Collector
     assert type(fast_updater.dqn) is DoubleDQNLoss and type(stock_updater.dqn) is DQNLoss
+    assert fast_updater.torchrl_fast_paths and not stock_updater.torchrl_fast_paths
     assert run_records(tmp_path / "True") == run_records(tmp_path / "False")
     fast, stock = (torch.load(tmp_path / name / "model.pt") for name in ("True", "False"))
     assert fast.keys() == stock.keys()

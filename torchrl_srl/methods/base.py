@@ -121,10 +121,16 @@ class BaseUpdater:
                 )
             self.dynamic.load_state_dict(state["dynamic"])
 
+    #: False: replay batches come from the buffer's own ``sample`` (``torchrl_fast_paths``).
+    torchrl_fast_paths = True
+
     def sample(self, replay_buffer, num_experiences: int) -> TensorDictBase:
         """``num_experiences`` from replay (:func:`~torchrl_srl.methods.sampling.sample`), with
         the rewards the losses learn from."""
-        batch = sampling.sample(replay_buffer, num_experiences)
+        if self.torchrl_fast_paths:
+            batch = sampling.sample(replay_buffer, num_experiences)
+        else:
+            batch = replay_buffer.sample(num_experiences)
         if self.reward_scale != 1.0:
             batch.set(("next", "reward"), batch.get(("next", "reward")) * self.reward_scale)
         return batch

@@ -154,6 +154,7 @@ class Updater(BaseUpdater):
             torchrl_fast_paths=torchrl_fast_paths,
         )
         self.alt_phase_updates = alt_phase_updates
+        self.torchrl_fast_paths = torchrl_fast_paths
         self.dqn = make_dqn_loss(model, gamma=gamma, torchrl_fast_paths=torchrl_fast_paths)
         self.target_updater = HardUpdate(
             self.dqn, value_network_update_interval=target_update_interval
