@@ -21,9 +21,18 @@ from torchrl_srl.training.loop import train
 SHORT_RUN = ("total_steps=300", "eval.interval_steps=200", "env.modalities=[track,car]")
 
 
-@pytest.mark.parametrize("method", ["rl_torcs", "sim_torcs", "alt_torcs"], ids=["rl", "sim", "alt"])
-def test_the_stock_torchrl_pieces_give_bitwise_the_fast_pathsrun_records(
-    smoke_config, tmp_path, monkeypatch, method
+@pytest.mark.parametrize(
+    ("method", "setting"),
+    [
+        pytest.param("rl_torcs", (), id="rl"),
+        pytest.param("sim_torcs", (), id="sim"),
+        pytest.param("alt_torcs", (), id="alt"),
+        # TorcsEnv (batch size ()): its own step, TorchRL's Collector on one env of no batch.
+        pytest.param("rl_torcs", ("tracks=torcs",), marks=pytest.mark.torcs, id="rl-torcs"),
+    ],
+)
+def test_the_stock_torchrl_pieces_give_bitwise_the_fast_paths_records(
+    smoke_config, tmp_path, monkeypatch, method, setting
 ):
     built = []
     for name in ("make_env", "make_collector", "make_updater"):
@@ -36,7 +45,7 @@ def test_the_stock_torchrl_pieces_give_bitwise_the_fast_pathsrun_records(
 
         monkeypatch.setattr(loop, name, spy)
     for fast in (True, False):
-        cfg = smoke_config(method, *SHORT_RUN, f"torchrl_fast_paths={str(fast).lower()}")
+        cfg = smoke_config(method, *SHORT_RUN, *setting, f"torchrl_fast_paths={str(fast).lower()}")
         train(cfg, run_dir=tmp_path / str(fast))
     envs = [made for made in built if isinstance(made, EnvBase)]  # training's, then evaluation's
     assert all(env.torchrl_fast_paths for env in envs[: len(envs) // 2])
