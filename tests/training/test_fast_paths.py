@@ -6,6 +6,7 @@ bitwise the same final parameters."""
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 from torchrl.collectors import Collector
 from torchrl.envs import EnvBase
 from torchrl.objectives import DQNLoss
@@ -56,6 +57,7 @@ def test_the_stock_torchrl_pieces_give_bitwise_the_fast_paths_records(
     assert type(fast_collector) is EpisodeCollector and type(stock_collector) is Collector
     assert type(fast_updater.dqn) is DoubleDQNLoss and type(stock_updater.dqn) is DQNLoss
     assert fast_updater.torchrl_fast_paths and not stock_updater.torchrl_fast_paths
+    assert OmegaConf.load(tmp_path / "False" / "config.yaml").torchrl_fast_paths is False
     assert run_records(tmp_path / "True") == run_records(tmp_path / "False")
     fast, stock = (torch.load(tmp_path / name / "model.pt") for name in ("True", "False"))
     assert fast.keys() == stock.keys()
