@@ -26,7 +26,8 @@ called on the same tensors, without the tensordict copies and module dispatch ar
 which cost more than the vector-only model's own maths (the same numbers, bitwise; ``tests/
 objectives/test_dqn.py``). Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/``set_keys``, the value estimator
 (``make_value_estimator(gamma=...)``), ``loss_function``, ``reduction``, prioritised weights,
-the ``td_error`` priority written into the input, the ``"loss"`` output.
+the ``td_error`` priority written into the input, the ``"loss"`` output. The stock loss is one
+switch away: ``make_dqn_loss(model, torchrl_fast_paths=False)`` (a run's ``torchrl_fast_paths``).
 
 Gradient: into the online network only (through a precomputed ``embedding`` when the network
 reuses it, see :class:`~torchrl_srl.modules.ReuseEmbedding`). The action choice and the TD
