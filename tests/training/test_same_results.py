@@ -3,11 +3,10 @@ chunks, EpisodeCollector for TorchRL's Collector, the Q-network on tensors in ac
 DQN and Q-fix, replay sampling without the buffer's own ``sample``) change no result: a fixed-seed ``alt`` run with them and one with each undone give
 the same episode and evaluation records and bitwise the same final parameters."""
 
-import json
-
 import pytest
 import torch
 
+from tests.training.spies import run_records
 from torchrl_srl.methods import sampling
 from torchrl_srl.objectives import dqn, qfix
 from torchrl_srl.training import factory, run
@@ -18,23 +17,17 @@ from torchrl_srl.training.loop import train
 SHORT_RUN = ("total_steps=200", "buffer.sample_reuse=4", "env.max_episode_steps=60")
 
 
-def _records(run_dir) -> list[list[dict]]:
-    records = [
-        [json.loads(line) for line in (run_dir / name).read_text().splitlines()]
-        for name in ("episodes.jsonl", "eval.jsonl")
-    ]
-    for record in (*records[0], *records[1]):
-        record.pop("run")  # the run directory
-    return records
-
-
 def _without_speedups(monkeypatch) -> None:
     adam = torch.optim.Adam
     monkeypatch.setattr(
         torch.optim, "Adam", lambda params, foreach=None, **kw: adam(params, foreach=False, **kw)
     )
     monkeypatch.setattr(qfix, "SNAPSHOT_CHUNK", 10**9)  # one Q-network call on all
-    monkeypatch.setattr(run, "make_collector", torchrl_collector)  # before EpisodeCollector
+    monkeypatch.setattr(  # before EpisodeCollector
+        run,
+        "make_collector",
+        lambda *args, torchrl_fast_paths, **kw: torchrl_collector(*args, **kw),
+    )
     for module in (dqn, qfix, factory):  # the networks' own modules
         monkeypatch.setattr(module, "tensor_q_network", lambda *args, **kwargs: None)
     monkeypatch.setattr(sampling, "is_plain_uniform", lambda replay_buffer: False)
@@ -55,7 +48,7 @@ def test_the_speedups_leave_records_and_parameters_bitwise_as_they_were(
     with monkeypatch.context() as patch:
         _without_speedups(patch)
         train(cfg, run_dir=tmp_path / "plain")
-    assert _records(tmp_path / "fast") == _records(tmp_path / "plain")
+    assert run_records(tmp_path / "fast") == run_records(tmp_path / "plain")
     fast = torch.load(tmp_path / "fast" / "model.pt")
     plain = torch.load(tmp_path / "plain" / "model.pt")
     assert fast.keys() == plain.keys()

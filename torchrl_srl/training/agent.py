@@ -17,6 +17,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig
 
+from torchrl_srl._torchrl_private import fast_paths
 from torchrl_srl.envs.augmentation import RandomShift
 from torchrl_srl.envs.rules import TerminationRules
 from torchrl_srl.methods.base import BaseUpdater
@@ -46,6 +47,7 @@ def run_env_kwargs(cfg: DictConfig) -> dict[str, Any]:
         runoff_m=cfg.env.runoff_m,
         # Run directories saved before env.actions existed hold discrete-action runs.
         actions=cfg.env.get("actions", "discrete"),
+        torchrl_fast_paths=fast_paths(cfg),
     )
 
 
@@ -92,6 +94,7 @@ def make_updater(
             compile=cfg.compile,
             # Run directories saved before precision existed computed in fp32.
             precision=cfg.get("precision", "fp32"),
+            torchrl_fast_paths=fast_paths(cfg),
         )
     return updater_class(model, method, **(settings | overrides))
 

@@ -27,6 +27,7 @@ from tensordict import TensorDictBase
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm.contrib.logging import logging_redirect_tqdm
 
+from torchrl_srl._torchrl_private import fast_paths
 from torchrl_srl.diagnostics import replay_sample
 from torchrl_srl.methods.schedule import UpdateSchedule
 from torchrl_srl.methods.updater import calibrate_qfix_coef
@@ -180,6 +181,7 @@ class Run:
             explore,
             init_random_frames=max(cfg.collector.init_random_steps - self.step, 0),
             device=cfg.device,
+            torchrl_fast_paths=fast_paths(cfg),
         )
         if restored:
             set_rng_state(rng_before_collector)
