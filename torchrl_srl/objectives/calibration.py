@@ -15,7 +15,7 @@ It prints the measured norms and the chosen c_i.
 from __future__ import annotations
 
 import statistics
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import torch
 from tensordict import TensorDictBase
@@ -65,6 +65,23 @@ def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -
     return {name: total / count for name, total in sums.items()}
 
 
+def reference_coefficients(norms: Mapping[str, float]) -> dict[str, float]:
+    """c_i = reference / norm_i for each SRL term of ``norms`` (term -> embedding-gradient norm,
+    the RL term as ``"rl"``), the reference being the RL term's norm, or without one (or a zero
+    one) the median of the SRL norms. Terms of norm 0 are left out (nothing to scale).
+
+    >>> reference_coefficients({"rl": 2.0, "slowness": 4.0, "diversity": 1.0})
+    {'slowness': 0.5, 'diversity': 2.0}
+    >>> reference_coefficients({"slowness": 4.0, "diversity": 1.0, "inverse": 2.0})  # median 2
+    {'slowness': 0.5, 'diversity': 2.0, 'inverse': 1.0}
+    """
+    srl = {name: norm for name, norm in norms.items() if name != "rl" and norm > 0}
+    if not srl:
+        return {}
+    reference = norms.get("rl") or statistics.median(srl.values())
+    return {name: reference / norm for name, norm in srl.items()}
+
+
 def calibrate_coefficients(
     loss: SRLLoss,
     batches: Iterable[TensorDictBase],
@@ -92,17 +109,14 @@ def calibrate_coefficients(
     1.0
     """
     norms = embedding_gradient_norms(loss, batches)
-    srl = {name: norm for name, norm in norms.items() if name != "rl"}
-    zero = [name for name, norm in srl.items() if norm == 0.0]
+    zero = [name for name, norm in norms.items() if name != "rl" and norm == 0.0]
     if zero:
         raise ValueError(
             f"terms {zero} send no gradient to the embedding on these batches; "
             "cannot scale them (probe them, or calibrate on other batches)"
         )
     chosen = loss.coefs()
-    if srl:
-        reference = norms["rl"] if norms.get("rl") else statistics.median(srl.values())
-        chosen.update({name: reference / norm for name, norm in srl.items()})
+    chosen.update(reference_coefficients(norms))
     if apply:
         loss.set_coefs(**chosen)
     if printer is not None:

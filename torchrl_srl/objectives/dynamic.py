@@ -15,12 +15,11 @@ pass of the encoder and terms plus a backward pass through the heads, once every
 
 from __future__ import annotations
 
-import statistics
 from collections.abc import Callable, Mapping
 
 from tensordict import TensorDictBase
 
-from torchrl_srl.objectives.calibration import embedding_gradient_norms
+from torchrl_srl.objectives.calibration import embedding_gradient_norms, reference_coefficients
 from torchrl_srl.objectives.composition import SRLLoss
 
 
@@ -99,12 +98,9 @@ class DynamicLossScaling:
         self.averages = dict(norms)
 
     def _set(self) -> dict[str, float]:
-        srl = {name: v for name, v in self.averages.items() if name != "rl" and v > 0}
-        if not srl:
-            return {}
-        reference = self.averages.get("rl") or statistics.median(srl.values())
-        coefs = {name: reference / norm for name, norm in srl.items()}
-        self.apply(coefs)
+        coefs = reference_coefficients(self.averages)
+        if coefs:
+            self.apply(coefs)
         return coefs
 
     def state_dict(self) -> dict:
