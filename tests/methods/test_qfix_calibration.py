@@ -8,7 +8,6 @@ import torch
 
 from tests.methods.agents import make_updater
 from torchrl_srl.methods import calibrate_qfix_coef
-from torchrl_srl.modules import reusing_embeddings
 from torchrl_srl.objectives import embedding_gradient_norms, sum_losses
 
 
@@ -67,8 +66,7 @@ def test_the_qfix_norm_is_measured_after_an_srl_phase_without_q_fix(fixed_batche
     for batch in drifted.srl_phase(experiences.clone(), 16, defaultdict(list)):
         td = batch.copy()
         drifted.model.transition_encoder(td)
-        with reusing_embeddings():  # Q-fix differentiated through the embedding just written
-            loss = sum_losses(drifted.qfix(td))
+        loss = sum_losses(drifted.qfix(td))  # through the embedding td holds
         (grad,) = torch.autograd.grad(loss, td["embedding"])
         norms.append(grad.norm().item())
     assert qfix_norm == pytest.approx(sum(norms) / len(norms), rel=1e-5)

@@ -3,6 +3,7 @@ import itertools
 import pytest
 import torch
 from tensordict import TensorDict
+from tensordict.nn import TensorDictSequential
 
 from torchrl_srl.envs.actions import NUM_ACTIONS
 from torchrl_srl.envs.constants import OBSERVATION_KEYS
@@ -10,12 +11,13 @@ from torchrl_srl.envs.normalisation import normalise_car, normalise_track
 from torchrl_srl.envs.specs import random_transitions as transitions
 from torchrl_srl.modules import (
     AffineHead,
+    EncoderStage,
     MultimodalEncoder,
     PixelEncoder,
     ReuseEmbedding,
     downsample_pixels,
     make_srl_model,
-    reusing_embeddings,
+    reading_embedding,
 )
 
 SUBSETS = [s for r in range(1, 4) for s in itertools.combinations(OBSERVATION_KEYS, r)]
@@ -105,18 +107,27 @@ def test_downsample_pixels_averages_2x2_blocks_of_the_normalised_image():
     assert target.sum().item() == pytest.approx(0.75)
 
 
-def test_reuse_embedding_outside_reusing_block_always_encodes():
+def test_the_acting_q_network_encodes_whatever_embedding_its_input_holds():
     model = make_srl_model(("car",))
     td = transitions(2, ("car",)).exclude("next")
     td["embedding"] = torch.full((2, 30), 7.0)  # e.g. the previous env step's, carried along
+    assert type(model.q_network[0]) is EncoderStage
     out = model.q_network[0](td.clone(False))["embedding"]
     torch.testing.assert_close(out, model.encoder(td.exclude("embedding"))["embedding"])
 
 
-@reusing_embeddings()
-def test_reuse_embedding_reuses_exactly_when_re_encoding_would_give_the_same():
+def test_the_losses_q_network_shares_the_acting_ones_modules_and_parameter_names():
+    model = make_srl_model(("track", "car"))
+    reading = reading_embedding(model.q_network)
+    assert reading[0].encoder is model.encoder and reading[1] is model.q_head
+    assert list(reading.state_dict()) == list(model.q_network.state_dict())
+    with pytest.raises(TypeError, match="EncoderStage"):
+        reading_embedding(TensorDictSequential(model.encoder, model.q_head))
+
+
+def test_reuse_embedding_reads_exactly_when_encoding_would_give_the_same():
     model = make_srl_model(("car",))
-    reuse = model.q_network[0]
+    reuse = reading_embedding(model.q_network)[0]
     assert isinstance(reuse, ReuseEmbedding)
     td = transitions(2, ("car",)).exclude("next")
     marker = torch.full((2, 30), 7.0, requires_grad=True)

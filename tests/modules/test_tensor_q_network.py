@@ -6,7 +6,7 @@ from tensordict.nn import TensorDictSequential
 from torchrl.modules import QValueModule
 
 from torchrl_srl.envs.specs import random_transitions
-from torchrl_srl.modules import make_srl_model, reusing_embeddings
+from torchrl_srl.modules import make_srl_model, reading_embedding
 from torchrl_srl.modules.model import tensor_q_network
 
 MODALITIES = [("track", "car"), ("pixels", "track", "car")]
@@ -25,11 +25,12 @@ def test_act_writes_the_q_networks_entries_with_the_same_values(modalities):
     for key in expected.keys(True, True):
         assert torch.equal(got[key], expected[key]), key
     assert torch.equal(tensor_q.values(batch), expected["action_value"])
-    # Inside reusing_embeddings the values are those of the embedding the batch holds.
-    encoded = model.transition_encoder(batch.clone())
-    with reusing_embeddings():
-        assert tensor_q.values(encoded) is not None
-        assert torch.equal(tensor_q.values(encoded), model.q_head.module(encoded["embedding"]))
+    # The losses' Q-network gives the values of the embedding the batch holds; the acting one
+    # encodes the observations, whatever embedding the batch holds.
+    stale = batch.clone().set("embedding", torch.randn(8, 30))
+    reading = tensor_q_network(reading_embedding(model.q_network))
+    assert torch.equal(reading.values(stale), model.q_head.module(stale["embedding"]))
+    assert torch.equal(tensor_q.values(stale), expected["action_value"])
 
 
 def test_other_layouts_run_as_networks():

@@ -12,7 +12,7 @@ from torchrl_srl.modules import (
     MultimodalEncoder,
     TransitionEncoder,
     make_srl_model,
-    reusing_embeddings,
+    reading_embedding,
 )
 from torchrl_srl.objectives import (
     AutoEncodingLoss,
@@ -245,7 +245,7 @@ def test_qfix_on_tensors_gives_the_q_networks_snapshot_loss_and_gradients_bitwis
     experiences = transitions(32, ("track", "car"))
     results = []
     for tensor_path in (True, False):
-        qfix = QFixLoss(model.q_network)
+        qfix = QFixLoss(reading_embedding(model.q_network))
         assert qfix._tensor_q is not None
         if not tensor_path:
             qfix.__dict__["_tensor_q"] = None  # the Q-network's own forward
@@ -255,8 +255,7 @@ def test_qfix_on_tensors_gives_the_q_networks_snapshot_loss_and_gradients_bitwis
         with torch.no_grad():
             model.q_head.module.bias.add_(0.1)  # Q drifts from its snapshot
         batch = model.transition_encoder(phase[:16].clone())
-        with reusing_embeddings():
-            loss = qfix(batch)["loss_qfix"]
+        loss = qfix(batch)["loss_qfix"]  # of the embedding batch holds
         grads = torch.autograd.grad(loss, list(model.parameters()), allow_unused=True)
         with torch.no_grad():
             model.q_head.module.bias.copy_(bias)

@@ -1,6 +1,5 @@
 """DoubleDQNLoss: TorchRL's double DQN, the same numbers, no parameter swaps."""
 
-import contextlib
 import copy
 import warnings
 
@@ -9,7 +8,7 @@ import torch
 from tensordict.nn.params import TensorDictParams
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
-from torchrl_srl.modules import make_srl_model, reusing_embeddings
+from torchrl_srl.modules import make_srl_model, reading_embedding
 from torchrl_srl.objectives import PAPER_GAMMA, DoubleDQNLoss, make_dqn_loss
 
 VECTOR = ("track", "car")
@@ -19,7 +18,10 @@ def torchrl_dqn(model):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         loss = DQNLoss(
-            model.q_network, double_dqn=True, delay_value=True, action_space=model.action_spec
+            reading_embedding(model.q_network),
+            double_dqn=True,
+            delay_value=True,
+            action_space=model.action_spec,
         )
     loss.make_value_estimator(gamma=PAPER_GAMMA)
     return loss
@@ -69,10 +71,10 @@ def test_double_dqn_loss_equals_torchrl_dqn_loss_while_training(modalities, tran
         assert_same(reference, ours, td, model.parameters())
         with_embeddings = td.clone()
         model.transition_encoder(with_embeddings)
-        with reusing_embeddings():  # the SRL path: the Q-network reuses them
-            *_, d_embedding, d_next_embedding = assert_same(
-                reference, ours, with_embeddings, model.parameters()
-            )
+        # The SRL path: the batch holds the embeddings, the value networks read them.
+        *_, d_embedding, d_next_embedding = assert_same(
+            reference, ours, with_embeddings, model.parameters()
+        )
         # The RL gradient reaches the encoder through the reused embedding, never through the
         # next one (the TD target re-encodes with the target encoder).
         assert d_embedding is not None and d_embedding.abs().sum() > 0
@@ -169,13 +171,12 @@ def test_the_tensor_path_gives_the_tensordict_paths_loss_and_gradients_bitwise(
     encoded = model.transition_encoder(td.clone())
     params = list(model.parameters())
     layouts = dqn._tensor_layouts
-    for batch, reusing in ((td, False), (encoded, True)):
+    for batch in (td, encoded):
         results = []
         for setting in (layouts, None):  # None: the networks' own modules
             dqn.__dict__["_tensor_layouts"] = setting
             copy_ = batch.clone()
-            with reusing_embeddings() if reusing else contextlib.nullcontext():
-                loss = dqn(copy_)["loss"]
+            loss = dqn(copy_)["loss"]
             grads = torch.autograd.grad(loss, params, allow_unused=True, retain_graph=True)
             results.append((loss, copy_["td_error"], grads))
         dqn.__dict__["_tensor_layouts"] = layouts

@@ -4,7 +4,7 @@ import pytest
 import torch
 from torchrl.objectives import HardUpdate
 
-from torchrl_srl.modules import AffineHead, MultimodalEncoder, make_srl_model, reusing_embeddings
+from torchrl_srl.modules import AffineHead, MultimodalEncoder, make_srl_model, reading_embedding
 from torchrl_srl.objectives import (
     PAPER_GAMMA,
     PAPER_TERMS,
@@ -84,8 +84,7 @@ def test_dqn_td_target_sends_no_gradient_through_the_next_embedding(transitions)
     dqn, _ = _sim(model)
     td = transitions(8)
     model.transition_encoder(td)
-    with reusing_embeddings():  # what SRLLoss does around its RL term
-        loss = dqn(td)["loss"]
+    loss = dqn(td)["loss"]  # td holds both embeddings, as SRLLoss hands it on
     g_root, g_next = torch.autograd.grad(
         loss, [td["embedding"], td["next", "embedding"]], allow_unused=True
     )
@@ -132,7 +131,7 @@ def test_dqn_in_srl_loss_is_double_dqn_with_target_encoder_and_target_q_head(tra
 
 def test_qfix_trains_encoder_and_q_head_only_and_never_its_snapshot(transitions):
     model = make_srl_model(("track", "car"))
-    qfix = QFixLoss(model.q_network)
+    qfix = QFixLoss(reading_embedding(model.q_network))
     experiences = transitions(8, ("track", "car"))
     qfix.snapshot_(experiences)
     assert "q_snapshot" in dict(qfix.named_buffers())

@@ -37,7 +37,7 @@ from tensordict import TensorDictBase
 from torchrl.objectives import HardUpdate
 
 from torchrl_srl.methods.base import BaseUpdater
-from torchrl_srl.modules import SRLModel, reusing_embeddings
+from torchrl_srl.modules import SRLModel, reading_embedding
 from torchrl_srl.modules.encoders import bf16_convolutions
 from torchrl_srl.objectives import (
     QFixLoss,
@@ -158,14 +158,16 @@ class Updater(BaseUpdater):
         )
         srl_terms = make_srl_terms(model, terms, probe=probe) if terms else {}
         encoder = model.transition_encoder
-        # The RL term alone (rl, the RL phase of alt): SRLLoss embeds the batch once and lets the
-        # Q-network reuse the embedding; the TD target re-encodes next observations with the
-        # target encoder, so no gradient leaks through ("next", "embedding").
+        # The RL term alone (rl, the RL phase of alt): SRLLoss hands the batch on unembedded and
+        # the DQN loss encodes s_t; the TD target encodes next observations with the target
+        # encoder, so no gradient leaks through ("next", "embedding").
         self.rl_loss = SRLLoss(encoder, {}, rl_loss=self.dqn)
         self.sim_loss = SRLLoss(
             encoder, srl_terms, coefs=coefs, srl_coef=srl_coef, rl_loss=self.dqn
         )
-        self.qfix = QFixLoss(model.q_network, taken_action_only=qfix_actions == "taken")
+        self.qfix = QFixLoss(
+            reading_embedding(model.q_network), taken_action_only=qfix_actions == "taken"
+        )
         self.srl_phase_loss = SRLLoss(
             encoder,
             srl_terms,
@@ -275,9 +277,9 @@ def calibrate_qfix_coef(
         td = batch.copy()
         probe.model.transition_encoder(td)
         embeddings = [td.get(k) for k in probe.model.transition_encoder.out_keys]
-        with reusing_embeddings():  # differentiate through the embeddings just written
-            rl_loss = sum_losses(probe.dqn(td.copy()))
-            qfix_loss = sum_losses(probe.qfix(td))
+        # Both read the embeddings td holds: differentiated through them.
+        rl_loss = sum_losses(probe.dqn(td.copy()))
+        qfix_loss = sum_losses(probe.qfix(td))
         rl_norm += embedding_gradient_norm(rl_loss, embeddings)
         qfix_norm += embedding_gradient_norm(qfix_loss, embeddings)
     if qfix_norm == 0.0:

@@ -10,10 +10,10 @@ and :func:`make_sac_model` a soft actor-critic on the same encoder for continuou
 from torchrl_srl.modules.actor_critic import SACModel, make_sac_model
 from torchrl_srl.modules.embedding import (
     FEATURE_SHAPES,
+    EncoderStage,
     MultimodalEncoder,
     ReuseEmbedding,
     TransitionEncoder,
-    reusing_embeddings,
 )
 from torchrl_srl.modules.encoders import EMBEDDING_DIM, CarEncoder, PixelEncoder, TrackEncoder
 from torchrl_srl.modules.heads import (
@@ -29,7 +29,7 @@ from torchrl_srl.modules.heads import (
     downsample_pixels,
     make_srl_heads,
 )
-from torchrl_srl.modules.model import SRLModel, make_srl_model
+from torchrl_srl.modules.model import SRLModel, make_srl_model, reading_embedding
 
 __all__ = [
     "ACTION_LOGITS_KEY",
@@ -43,6 +43,7 @@ __all__ = [
     "ActionInput",
     "AffineHead",
     "CarEncoder",
+    "EncoderStage",
     "MultimodalEncoder",
     "PixelEncoder",
     "ReuseEmbedding",
@@ -55,5 +56,5 @@ __all__ = [
     "make_sac_model",
     "make_srl_heads",
     "make_srl_model",
-    "reusing_embeddings",
+    "reading_embedding",
 ]

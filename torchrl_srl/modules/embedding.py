@@ -7,23 +7,27 @@
   transitions in **one** encoder call (root and next observations concatenated along the batch),
   so that every SRL loss reads both and none re-runs the encoder. It takes any TensorDict
   encoder, ours or a user's.
-- :class:`ReuseEmbedding` is the encoder stage of the Q-network handed to ``DQNLoss``: inside
-  :func:`reusing_embeddings` it reuses a precomputed embedding where re-encoding would give the
-  same value and gradient; everywhere else (acting, evaluation) it encodes. Double DQN evaluates
-  its value network three times: online on s_t (reused: the RL gradient reaches the encoder
-  through the shared embedding), online on s_t+1 without gradient (the action choice: the next
-  embedding is reused, under ``no_grad`` in :class:`~torchrl_srl.objectives.DoubleDQNLoss`,
-  detached with TorchRL's ``DQNLoss``, which swaps in detached parameters) and with the target
-  parameters on s_t+1 (re-encoded with the target encoder). So the TD target uses the target
-  encoder and never carries gradient through ``("next", "embedding")`` (the pitfall of feeding a
-  grad-carrying next embedding to DQN's value estimator).
+- :class:`EncoderStage` is the encoder stage of the acting Q-network (``SRLModel.q_network``): it
+  always encodes the observations it is given, whatever embedding the tensordict already holds
+  (one that travels between env steps carries the previous step's along: ``step_mdp`` keeps
+  root keys).
+- :class:`ReuseEmbedding` is the encoder stage of the losses' Q-network
+  (:func:`~torchrl_srl.modules.model.reading_embedding`): a tensordict that holds ``embedding``
+  (written by the loss's one :class:`TransitionEncoder` call) is read, not encoded again; one
+  without it is encoded. Double DQN evaluates its value network three times: online on s_t
+  (read: the RL gradient reaches the encoder through the shared embedding), online on s_t+1
+  without gradient (the action choice: the next embedding is read, under ``no_grad`` in
+  :class:`~torchrl_srl.objectives.DoubleDQNLoss`, detached with TorchRL's ``DQNLoss``, which
+  swaps in detached parameters) and with the target parameters on s_t+1 (encoded with the
+  target encoder: a stage computing with other parameters than the encoder's own never reads
+  an embedding). So the TD target uses the target encoder and never carries gradient through
+  ``("next", "embedding")`` (the pitfall of feeding a grad-carrying next embedding to DQN's
+  value estimator).
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -243,52 +247,15 @@ class TransitionEncoder(TensorDictModuleBase):
         return value
 
 
-_REUSING = contextvars.ContextVar("torchrl_srl_reusing_embeddings", default=False)
+class EncoderStage(TensorDictModuleBase):
+    """``encoder`` as the first stage of a Q-network: writes the embedding of the observations
+    it is given, whatever embedding the tensordict already holds.
 
-
-@contextlib.contextmanager
-def reusing_embeddings() -> Iterator[None]:
-    """Let :class:`ReuseEmbedding` reuse the embeddings present in the tensordicts it is given.
-
-    Only a caller that has just written those embeddings from the same tensordict's observations
-    may open this block (``SRLLoss`` does, around its RL and Q-fix terms). Outside it the
-    Q-network always encodes: a tensordict that travels between env steps carries the previous
-    step's ``embedding`` along (``step_mdp`` keeps root keys), and reusing that would make a
-    policy act on a stale observation.
-    """
-    token = _REUSING.set(True)
-    try:
-        yield
-    finally:
-        _REUSING.reset(token)
-
-
-class ReuseEmbedding(TensorDictModuleBase):
-    """Encoder stage that reuses a present ``out_key`` when that is what re-encoding would give.
-
-    Reuse happens only inside :func:`reusing_embeddings`; elsewhere this is the encoder.
-
-    Which parameter set the encoder holds decides (``TensorDictParams.to_module`` swaps sets in):
-
-    - its own registered ``nn.Parameter`` objects ("live"): the embedding is reused as is, so a
-      gradient reaches the encoder through it (none under ``torch.no_grad()``);
-    - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
-      ``.data`` copies other TorchRL losses use to block gradients): reused **detached**, which
-      equals re-encoding with detached parameters in value and in gradient (none). Not checked
-      under ``torch.compile`` (re-encodes instead);
-    - anything else (target networks, clones): re-encoded from the observations, so a target
-      network never reads an embedding made by the online encoder.
-
-    >>> import torch
-    >>> from torchrl_srl.envs.specs import random_transitions
-    >>> encoder = MultimodalEncoder(("track", "car"))
-    >>> stage = ReuseEmbedding(encoder)
-    >>> batch = encoder(random_transitions(4, ("track", "car")))
-    >>> written = batch["embedding"]
-    >>> with reusing_embeddings():
-    ...     reused = stage(batch.copy())["embedding"]
-    >>> reused is written, stage(batch.copy())["embedding"] is written  # outside: re-encoded
-    (True, False)
+    The acting Q-network's (``SRLModel.q_network``): a tensordict that travels between env
+    steps carries the previous step's ``embedding`` along (``step_mdp`` keeps root keys), and
+    reading that would make a policy act on a stale observation. It wraps the encoder rather
+    than being it, so that the Q-network's parameters keep their names
+    (``q_network.module.0.encoder.*``) and :class:`ReuseEmbedding` can stand in its place.
     """
 
     def __init__(self, encoder: MultimodalEncoder) -> None:
@@ -296,6 +263,49 @@ class ReuseEmbedding(TensorDictModuleBase):
         self.encoder = encoder
         self.in_keys = list(encoder.in_keys)
         self.out_keys = list(encoder.out_keys)
+
+    def embedding(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The embedding :meth:`forward` writes, returned instead of written (for callers that
+        go on with tensors, e.g. :class:`~torchrl_srl.objectives.DoubleDQNLoss`)."""
+        # The encoder's own forward, without a second module call.
+        return self.encoder.embed(self.encoder.read(tensordict))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.embedding(tensordict))
+        return tensordict
+
+
+class ReuseEmbedding(EncoderStage):
+    """Encoder stage that reads the ``out_key`` its input holds instead of encoding again.
+
+    The losses' Q-network's (:func:`~torchrl_srl.modules.model.reading_embedding`): a loss
+    that has just written ``embedding`` from a tensordict's own observations (``SRLLoss``'s one
+    :class:`TransitionEncoder` call) hands that tensordict on, and the Q-network reads it; a
+    tensordict without it (``rl``'s batches, Q-fix's snapshot) is encoded. Which parameter set
+    the encoder holds decides how (``TensorDictParams.to_module`` swaps sets in):
+
+    - its own registered ``nn.Parameter`` objects ("live"): the embedding is read as is, so a
+      gradient reaches the encoder through it (none under ``torch.no_grad()``);
+    - a detached view of exactly those tensors (DQNLoss's double-DQN action choice, the
+      ``.data`` copies other TorchRL losses use to block gradients): read **detached**, which
+      equals encoding with detached parameters in value and in gradient (none). Not checked
+      under ``torch.compile`` (encodes instead);
+    - anything else (target networks, clones): encoded from the observations, so a target
+      network never reads an embedding made by the online encoder.
+
+    >>> import torch
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> encoder = MultimodalEncoder(("track", "car"))
+    >>> batch = encoder(random_transitions(4, ("track", "car")))
+    >>> written = batch["embedding"]
+    >>> ReuseEmbedding(encoder)(batch.copy())["embedding"] is written  # read
+    True
+    >>> EncoderStage(encoder)(batch.copy())["embedding"] is written  # encoded again
+    False
+    """
+
+    def __init__(self, encoder: MultimodalEncoder) -> None:
+        super().__init__(encoder)
         # (owner module, attribute, live parameter) per parameter; a tuple, so nothing is
         # registered twice. Swaps replace the attributes of these same owner modules.
         self._slots = tuple(
@@ -320,21 +330,14 @@ class ReuseEmbedding(TensorDictModuleBase):
         return "other"
 
     def embedding(self, tensordict: TensorDictBase) -> torch.Tensor:
-        """The embedding :meth:`forward` writes, returned instead of written (for callers that
-        go on with tensors, e.g. :class:`~torchrl_srl.objectives.DoubleDQNLoss`)."""
-        embedding = tensordict.get(self.out_keys[0], None) if _REUSING.get() else None
+        embedding = tensordict.get(self.out_keys[0], None)
         if embedding is not None:
             parameter_set = self._parameter_set()
             if parameter_set == "live":
                 return embedding
             if parameter_set == "detached":
                 return embedding.detach()
-        # The encoder's own forward, without a second module call.
-        return self.encoder.embed(self.encoder.read(tensordict))
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        tensordict.set(self.out_keys[0], self.embedding(tensordict))
-        return tensordict
+        return super().embedding(tensordict)
 
 
 def _attribute(module: nn.Module, name: str) -> torch.Tensor:

@@ -4,7 +4,8 @@ The returned :class:`SRLModel` holds a single :class:`MultimodalEncoder` and eve
 modules that use the encoder (``transition_encoder``, ``q_network``) hold that same object, so
 ``SRLModel.parameters()`` and any loss built from it share one set of parameters.
 
-:func:`tensor_q_network` runs that Q-network on tensors (the same modules on the same tensors,
+:func:`reading_embedding` gives the losses their Q-network: the same modules, reading the
+embedding a loss wrote into the batch. :func:`tensor_q_network` runs either on tensors (the same modules on the same tensors,
 the same numbers), for the hot paths that call it once per env step or update: acting, the
 double-DQN loss, Q-fix.
 """
@@ -25,6 +26,7 @@ from torchrl.modules import QValueModule
 from torchrl_srl.envs.actions import NUM_ACTIONS
 from torchrl_srl.envs.constants import EMBEDDING_KEY, OBSERVATION_KEYS, PIXELS_KEY, TRACK_KEY
 from torchrl_srl.modules.embedding import (
+    EncoderStage,
     MultimodalEncoder,
     ReuseEmbedding,
     TransitionEncoder,
@@ -50,8 +52,9 @@ class SRLModel(nn.Module):
         encoder: :class:`MultimodalEncoder`, observations -> ``embedding``.
         transition_encoder: writes ``embedding`` and ``("next", embedding)`` in one call.
         q_head: ``embedding`` -> ``action_value`` (6), affine.
-        q_network: ``ReuseEmbedding(encoder) -> q_head -> QValueModule``; the greedy policy and
-            the value network for ``DQNLoss``.
+        q_network: ``EncoderStage(encoder) -> q_head -> QValueModule``, the greedy policy: it
+            encodes its input's observations. The losses evaluate it as
+            :func:`reading_embedding` gives it (reading the embedding a loss wrote).
         decoders: modality -> head ``embedding`` -> ``<modality>_reconstruction``.
         reward_head: [embedding, action, next embedding] -> ``reward_prediction`` (1).
         forward_head: [embedding, action] -> ``next_embedding_prediction`` (30).
@@ -78,7 +81,7 @@ class SRLModel(nn.Module):
             AffineHead([dim], num_actions), in_keys=[emb], out_keys=[ACTION_VALUE_KEY]
         )
         self.q_network = TensorDictSequential(
-            ReuseEmbedding(encoder),
+            EncoderStage(encoder),
             self.q_head,
             QValueModule(spec=self.action_spec, action_value_key=ACTION_VALUE_KEY),
         )
@@ -133,10 +136,35 @@ def make_srl_model(
     )
 
 
+def reading_embedding(q_network: TensorDictSequential) -> TensorDictSequential:
+    """``q_network`` (``SRLModel.q_network``'s layout) with a first stage that reads the
+    ``embedding`` its input holds instead of encoding again (:class:`ReuseEmbedding`).
+
+    The Q-network of the losses (DQN, Q-fix): ``SRLLoss`` embeds a batch once and hands it on
+    holding ``embedding`` and ``("next", "embedding")``. The same modules, so the same
+    parameters (and the same names for them: ``module.0.encoder.*``); acting keeps
+    ``q_network``, which always encodes.
+
+    >>> from torchrl_srl.envs.specs import random_transitions
+    >>> model = make_srl_model(("track", "car"))
+    >>> batch = model.encoder(random_transitions(4, ("track", "car")))
+    >>> values = reading_embedding(model.q_network)(batch.copy())["action_value"]
+    >>> bool((values == model.q_head.module(batch["embedding"])).all())  # of the embedding held
+    True
+    """
+    stage, *rest = q_network.module
+    if not isinstance(stage, EncoderStage):
+        raise TypeError(
+            "reading_embedding takes a Q-network whose first module is an EncoderStage "
+            f"(SRLModel.q_network's layout), got {type(stage).__name__}"
+        )
+    return TensorDictSequential(ReuseEmbedding(stage.encoder), *rest)
+
+
 @dataclass(frozen=True)
 class TensorQNetwork:
-    """A Q-network ``ReuseEmbedding -> TensorDictModule head -> QValueModule`` (the layout of
-    ``SRLModel.q_network``) as tensor functions, without the tensordict copies and module
+    """A Q-network ``EncoderStage -> TensorDictModule head -> QValueModule`` (the layout of
+    ``SRLModel.q_network`` and of :func:`reading_embedding`'s) as tensor functions, without the tensordict copies and module
     dispatch of the sequence, which cost more than the vector-only model's own maths.
 
     :meth:`values` is what the head writes, :meth:`greedy` the action the ``QValueModule``
@@ -144,12 +172,13 @@ class TensorQNetwork:
     same values.
     """
 
-    stage: ReuseEmbedding
+    stage: EncoderStage
     head: nn.Module
     action_module: QValueModule
 
     def values(self, tensordict: TensorDictBase) -> torch.Tensor:
-        """The action values of ``tensordict``'s observations (or of its reusable embedding)."""
+        """The action values of ``tensordict``'s observations (or of the embedding it holds, for
+        a :class:`ReuseEmbedding` stage)."""
         return self.head(self.stage.embedding(tensordict))
 
     def greedy(self, action_value: torch.Tensor) -> torch.Tensor:
@@ -183,7 +212,7 @@ def tensor_q_network(
         return None
     stage, head, action_module = network.module
     if not (
-        isinstance(stage, ReuseEmbedding)
+        isinstance(stage, EncoderStage)
         and type(head) is TensorDictModule
         and type(action_module) is QValueModule
         and action_module.action_space == "categorical"

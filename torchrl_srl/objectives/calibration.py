@@ -20,7 +20,6 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import torch
 from tensordict import TensorDictBase
 
-from torchrl_srl.modules.embedding import reusing_embeddings
 from torchrl_srl.objectives.composition import SRLLoss, sum_losses
 
 
@@ -54,9 +53,8 @@ def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -
             for name, term in loss.terms.items()
             if not getattr(term, "probe", False)
         }
-        if loss.rl_loss is not None:
-            with reusing_embeddings():  # differentiate through the embeddings just written
-                values["rl"] = sum_losses(loss.rl_loss(td.copy()))
+        if loss.rl_loss is not None:  # it reads the embeddings td holds: differentiated here
+            values["rl"] = sum_losses(loss.rl_loss(td.copy()))
         for name, value in values.items():
             sums[name] = sums.get(name, 0.0) + embedding_gradient_norm(value, embeddings)
         count += 1

@@ -23,8 +23,8 @@ from tensordict import TensorDict, TensorDictBase
 from torch import nn
 from torchrl.objectives import LossModule
 
-from torchrl_srl.modules.embedding import TransitionEncoder, reusing_embeddings
-from torchrl_srl.modules.model import SRLModel
+from torchrl_srl.modules.embedding import TransitionEncoder
+from torchrl_srl.modules.model import SRLModel, reading_embedding
 from torchrl_srl.objectives.common import SRLLossBase
 from torchrl_srl.objectives.dqn import DoubleDQNLoss
 from torchrl_srl.objectives.qfix import QFixLoss
@@ -51,12 +51,16 @@ def make_dqn_loss(
     model: SRLModel, *, gamma: float = PAPER_GAMMA, loss_function: str = "l2"
 ) -> DoubleDQNLoss:
     """Double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head: TorchRL's
-    ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`).
+    ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`). Its value network
+    reads the embedding a batch holds (:func:`~torchrl_srl.modules.model.reading_embedding`):
+    ``SRLLoss`` hands it batches it has embedded.
 
     Build ``HardUpdate``/``SoftUpdate`` on the returned loss (it owns the target parameters).
     """
     loss = DoubleDQNLoss(
-        model.q_network, action_space=model.action_spec, loss_function=loss_function
+        reading_embedding(model.q_network),
+        action_space=model.action_spec,
+        loss_function=loss_function,
     )
     loss.make_value_estimator(gamma=gamma)
     return loss
@@ -78,9 +82,11 @@ class SRLLoss(LossModule):
     term is weighted by c_name alone (it does not shape the representation, so c_SRL, the
     representation trade-off, does not apply).
 
-    With the RL term alone and a Q-network that encodes (``SRLModel.q_network``) nothing reads
-    ``("next", "embedding")`` with a gradient, so the RL loss encodes what it needs itself (s_t with gradient, s_t+1 without): one batched call would
-    also run the backward pass through the next half of the batch, only to find no gradient.
+    With the RL term alone and a Q-network that encodes (:func:`make_dqn_loss`'s) nothing reads
+    ``("next", "embedding")`` with a gradient, so the batch is handed on without embeddings and
+    the RL loss encodes what it needs itself (s_t with gradient, s_t+1 without): one batched
+    call would also run the backward pass through the next half of the batch, only to find no
+    gradient.
 
     Coefficients are buffers: ``srl_coef``, ``qfix_coef`` (assignable, e.g. ``loss.srl_coef =
     0.1``) and ``coef_<name>`` (:meth:`set_coefs`).
@@ -90,9 +96,9 @@ class SRLLoss(LossModule):
         terms: name -> SRL LossModule (names must be identifiers).
         coefs: name -> c_name (default 1 for every term).
         srl_coef: c_SRL.
-        rl_loss: e.g. :func:`make_dqn_loss`; its value network must reuse the precomputed
-            embedding (``SRLModel.q_network`` does) or read the embedding key directly for the
-            RL term to read it; any other encodes for itself.
+        rl_loss: e.g. :func:`make_dqn_loss`; its value network reads the embeddings the batch
+            holds when it reads ``embedding`` where present (``make_dqn_loss``'s does) or reads
+            the embedding key only (SAC's heads); any other encodes for itself.
         qfix: a :class:`QFixLoss`; qfix_coef: c_Qfix.
 
     >>> from torchrl_srl.envs.specs import random_transitions
@@ -206,22 +212,21 @@ class SRLLoss(LossModule):
             self.transition_encoder(td)
         out = {}
         weights = self._weights()
-        # The embeddings were just written from td's own observations: the Q-network may reuse
-        # them (one encoder call per batch) instead of encoding again.
-        with reusing_embeddings():
-            if self.rl_loss is not None:
-                rl_out = self.rl_loss(td)
-                out["loss_rl"] = sum_losses(rl_out)
-                if len(rl_out.keys()) > 1:  # e.g. SAC's actor, critic and alpha parts
-                    out.update({f"rl_{k}": v.detach() for k, v in rl_out.items()})
-                priority = getattr(self.rl_loss.tensor_keys, "priority", None)
-                if not direct and priority is not None and priority in td.keys(True):
-                    tensordict.set(priority, td.get(priority))
-            # A term weighted 0 is left out of the graph: its parameters then get no gradient
-            # (None, not zeros), so Adam's momentum cannot keep moving them (c_Qfix = 0, the
-            # paper's "alt without Q-fix", must leave the Q head where the RL phase left it).
-            if self.qfix is not None and not weights["qfix"][1]:
-                out["loss_qfix"] = self.qfix_coef * _term_value(self.qfix, td)
+        # td now holds the embeddings just written from its own observations: the RL loss's and
+        # Q-fix's Q-network read them (one encoder call per batch) instead of encoding again.
+        if self.rl_loss is not None:
+            rl_out = self.rl_loss(td)
+            out["loss_rl"] = sum_losses(rl_out)
+            if len(rl_out.keys()) > 1:  # e.g. SAC's actor, critic and alpha parts
+                out.update({f"rl_{k}": v.detach() for k, v in rl_out.items()})
+            priority = getattr(self.rl_loss.tensor_keys, "priority", None)
+            if not direct and priority is not None and priority in td.keys(True):
+                tensordict.set(priority, td.get(priority))
+        # A term weighted 0 is left out of the graph: its parameters then get no gradient
+        # (None, not zeros), so Adam's momentum cannot keep moving them (c_Qfix = 0, the
+        # paper's "alt without Q-fix", must leave the Q head where the RL phase left it).
+        if self.qfix is not None and not weights["qfix"][1]:
+            out["loss_qfix"] = self.qfix_coef * _term_value(self.qfix, td)
         for name, term in self.terms.items():
             weight, zero = weights[name]
             if zero:

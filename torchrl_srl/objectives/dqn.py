@@ -20,7 +20,7 @@ very tensors of ``target_value_network_params`` (bound once, re-bound after ``_a
 tensors in place, so the copy always computes with the current target parameters, and no swap
 is needed. The online and target passes only read action values, so they run the network
 without its final ``QValueModule`` (when it has no action mask); the action choice runs all
-of it. On the model's own layout (``ReuseEmbedding`` -> a ``TensorDictModule`` head ->
+of it. On the model's own layout (an ``EncoderStage`` -> a ``TensorDictModule`` head ->
 ``QValueModule``, :func:`~torchrl_srl.modules.model.tensor_q_network`) the three passes go on tensors: the same modules
 called on the same tensors, without the tensordict copies and module dispatch around them,
 which cost more than the vector-only model's own maths (the same numbers, bitwise; ``tests/
@@ -28,8 +28,9 @@ objectives/test_dqn.py``). Everything else is ``DQNLoss``'s: ``_AcceptedKeys``/`
 (``make_value_estimator(gamma=...)``), ``loss_function``, ``reduction``, prioritised weights,
 the ``td_error`` priority written into the input, the ``"loss"`` output.
 
-Gradient: into the online network only (through a precomputed ``embedding`` when the network
-reuses it, see :class:`~torchrl_srl.modules.ReuseEmbedding`). The action choice and the TD
+Gradient: into the online network only (through the ``embedding`` the batch holds when the
+network reads it, see :class:`~torchrl_srl.modules.ReuseEmbedding`; the target copy encodes
+s_t+1 itself). The action choice and the TD
 target are computed under ``torch.no_grad()``, so no gradient flows through
 ``("next", "embedding")`` or into the target parameters, whatever the value network reads.
 """

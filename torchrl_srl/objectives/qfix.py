@@ -44,17 +44,18 @@ class QFixLoss(SRLLossBase):
     ``taken_action_only=True`` (``srl.qfix_actions=taken`` in a run's config); reduced over the
     batch.
 
-    Keys: reads the Q-network's inputs (a precomputed ``embedding`` is reused, see
-    :class:`~torchrl_srl.modules.ReuseEmbedding`), ``snapshot_index``, and ``action`` with
+    Keys: reads the Q-network's inputs (with the losses' Q-network,
+    :func:`~torchrl_srl.modules.reading_embedding`, the ``embedding`` the batch holds),
+    ``snapshot_index``, and ``action`` with
     ``taken_action_only``; writes ``loss_qfix``.
 
     Gradient: into the Q head and, through ``embedding``, into the encoder; none into the
     snapshot.
 
     >>> from torchrl_srl.envs.specs import random_transitions
-    >>> from torchrl_srl.modules import make_srl_model, reusing_embeddings
+    >>> from torchrl_srl.modules import make_srl_model, reading_embedding
     >>> model = make_srl_model(("track", "car"))
-    >>> qfix = QFixLoss(model.q_network)
+    >>> qfix = QFixLoss(reading_embedding(model.q_network))
     >>> experiences = random_transitions(32, ("track", "car"))
     >>> qfix.snapshot_(experiences)  # Q^i of the phase's experiences
     >>> first = experiences[:16]
