@@ -14,26 +14,31 @@ def record_updaters(monkeypatch) -> list:
     updates logged). Calibration's probe copies (``replica``) are not among them."""
     built = []
 
-    class Recorded(Updater):
-        def __init__(self, model, method, **settings):
-            super().__init__(model, method, **settings)
-            self.initial_state = copy.deepcopy(model.state_dict())
-            self.loss_names = set()
-            built.append(self)
+    def recorded(updater_class: type[Updater]) -> type[Updater]:
+        class Recorded(updater_class):
+            def __init__(self, model, method, **settings):
+                super().__init__(model, method, **settings)
+                self.initial_state = copy.deepcopy(model.state_dict())
+                self.loss_names = set()
+                built.append(self)
 
-        def replica(self):
-            clone = super().replica()
-            built.remove(clone)
-            return clone
+            def replica(self):
+                clone = super().replica()
+                built.remove(clone)
+                return clone
 
-        def run(self, *args, **kwargs):
-            metrics = super().run(*args, **kwargs)
-            self.loss_names.update(metrics)
-            return metrics
+            def run(self, *args, **kwargs):
+                metrics = super().run(*args, **kwargs)
+                self.loss_names.update(metrics)
+                return metrics
+
+        return Recorded
 
     # Updaters are built as their method's registry entry names them.
     entries = {
-        name: dataclasses.replace(entry, updater=Recorded) if entry.updater is Updater else entry
+        name: dataclasses.replace(entry, updater=recorded(entry.updater))
+        if issubclass(entry.updater, Updater)
+        else entry
         for name, entry in METHODS._entries.items()
     }
     monkeypatch.setattr(METHODS, "_entries", entries)

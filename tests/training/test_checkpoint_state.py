@@ -21,10 +21,11 @@ def make_run(method, seed, replay=None):
         schedule.updates_for(7)  # 2 updates handed out, 1/3 owed
         best.offer(updater.model, 0.25)
         updater.run(replay, num_updates=3, batch_size=16)  # the model moves past the best copy
-        updater.set_coefs({name: 0.5 + i for i, name in enumerate(updater.sim_loss.coefs())})
+        updater.set_coefs({name: 0.5 + i for i, name in enumerate(updater.coefs())})
         updater.set_coefs({}, qfix_coef=0.7)
-        for loss in (updater.sim_loss, updater.srl_phase_loss):
-            loss.srl_coef = 0.25  # c_SRL is a buffer a schedule may change during a run
+        for loss in updater.compositions:
+            if loss.terms:
+                loss.srl_coef = 0.25  # c_SRL is a buffer a schedule may change during a run
     return {"updater": updater, "schedule": schedule, "best": best}
 
 
@@ -46,12 +47,14 @@ def learning_state(run) -> dict[str, dict[str, object]]:
             "num_updates": updater.num_updates,
             "target_updater": updater.target_updater.counter,
         },
-        "coefficients": {
-            **updater.sim_loss.coefs(),
-            **{f"phase.{k}": v for k, v in updater.srl_phase_loss.coefs().items()},
-            "qfix_coef": float(updater.srl_phase_loss.qfix_coef),
-            "srl_coef": float(updater.sim_loss.srl_coef),
-            "phase.srl_coef": float(updater.srl_phase_loss.srl_coef),
+        "coefficients": {  # per composition the method built
+            **{
+                f"{i}.{name}": value
+                for i, loss in enumerate(updater.compositions)
+                for name, value in loss.coefs().items()
+            },
+            **{f"{i}.srl_coef": float(c.srl_coef) for i, c in enumerate(updater.compositions)},
+            "qfix_coef": updater.qfix_coef,
         },
         "schedule": run["schedule"].state_dict(),
         "best": {"best_mean_reward": best.best_mean_reward, **(best.state or {})},

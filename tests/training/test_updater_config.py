@@ -9,7 +9,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from tests.training.spies import record_updaters
 from torchrl_srl.envs.specs import random_transitions
-from torchrl_srl.methods import METHODS, Updater
+from torchrl_srl.methods import METHODS
 from torchrl_srl.modules import make_srl_model
 from torchrl_srl.training.loop import make_updater, train
 from torchrl_srl.training.pretraining import _pretrain
@@ -18,7 +18,7 @@ VECTOR_ONLY = "env.modalities=[track,car]"
 
 
 def test_the_updater_is_the_class_the_method_registry_names(smoke_config, monkeypatch):
-    class Custom(Updater):
+    class Custom(METHODS.get("sim").updater):
         pass
 
     entries = dict(METHODS._entries)

@@ -4,6 +4,24 @@ calibration; and ``sac``, SAC plus the SRL terms on continuous actions (not in t
 from torchrl_srl.methods.registry import METHODS, Method
 from torchrl_srl.methods.sac import SACUpdater
 from torchrl_srl.methods.schedule import UpdateSchedule
-from torchrl_srl.methods.updater import Updater, calibrate_qfix_coef
+from torchrl_srl.methods.updater import (
+    AltUpdater,
+    RLUpdater,
+    SimUpdater,
+    SRLUpdater,
+    Updater,
+    calibrate_qfix_coef,
+)
 
-__all__ = ["METHODS", "Method", "SACUpdater", "UpdateSchedule", "Updater", "calibrate_qfix_coef"]
+__all__ = [
+    "METHODS",
+    "AltUpdater",
+    "Method",
+    "RLUpdater",
+    "SACUpdater",
+    "SRLUpdater",
+    "SimUpdater",
+    "UpdateSchedule",
+    "Updater",
+    "calibrate_qfix_coef",
+]

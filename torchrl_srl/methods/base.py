@@ -1,5 +1,6 @@
-"""What every updater shares: a method is a :class:`Method` in :data:`METHODS`, run by the
-updater class it names; :class:`BaseUpdater` holds the one optimiser step they all take.
+"""What every updater shares: a method is a :class:`Method` in :data:`METHODS`, the updater
+class whose :meth:`~BaseUpdater.update` takes its updates; :class:`BaseUpdater` holds the one
+optimiser step they all take.
 
 The registrations themselves are in :mod:`torchrl_srl.methods.registry`, which imports the
 updater classes; this module comes before them, so that they can look methods up.
@@ -10,7 +11,6 @@ from __future__ import annotations
 import logging
 import time
 from collections import defaultdict
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
@@ -25,13 +25,12 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Method:
-    """``run(updater, replay_buffer, num_updates, batch_size, metrics)`` takes the updates and
-    appends each logged loss entry to ``metrics[key]``; ``updater``: the updater class whose
-    losses ``run`` steps on (the train loop and pre-training build that class; any other one
-    refuses the method); ``needs_srl_terms``: the updater refuses the method without SRL
-    terms."""
+    """``updater``: the class whose :meth:`~BaseUpdater.update` takes the method's updates (the
+    train loop and pre-training build that class; any other one refuses the method);
+    ``needs_srl_terms``: the updater refuses the method without SRL terms; where it may be
+    used: by the train loop (``online``), as a pre-training objective (``pretraining``), or
+    on-line after pre-training (``after_pretraining``)."""
 
-    run: Callable[..., None]
     updater: type[BaseUpdater]
     needs_srl_terms: bool
     online: bool = False
@@ -45,7 +44,8 @@ METHODS: Registry[Method] = Registry("method")
 class BaseUpdater:
     """The method, replay sampling and the optimiser step of an updater.
 
-    A subclass builds its losses and then ``self.optimizer`` over their parameters.
+    A subclass builds its losses and then ``self.optimizer`` over their parameters, and takes a
+    method's updates in :meth:`update`.
 
     Args:
         method: a name in :data:`METHODS` whose ``updater`` this class is (or a base of it).
@@ -70,7 +70,10 @@ class BaseUpdater:
         runs = METHODS.get(method).updater
         if not isinstance(self, runs):
             accepted = tuple(
-                name for name in METHODS if isinstance(self, METHODS.get(name).updater)
+                name
+                for name in METHODS
+                if isinstance(self, METHODS.get(name).updater)
+                or issubclass(METHODS.get(name).updater, type(self))
             )
             raise ValueError(
                 f"{type(self).__name__} does not run method {method!r} ({runs.__name__} does): "
@@ -165,6 +168,11 @@ class BaseUpdater:
         for key, value in losses.items():
             metrics[key].append(value.detach())
 
+    def update(self, replay_buffer, num_updates: int, batch_size: int, metrics: dict) -> None:
+        """Take ``num_updates`` updates (:meth:`step`) on batches of ``batch_size`` drawn from
+        replay (:meth:`sample`), in the method's order."""
+        raise NotImplementedError(f"{type(self).__name__} takes no updates")
+
     def run(self, replay_buffer, num_updates: int, batch_size: int) -> dict[str, float]:
         """``num_updates`` updates of this method on batches of ``batch_size`` from replay.
 
@@ -173,5 +181,5 @@ class BaseUpdater:
         metrics: dict[str, list] = defaultdict(list)
         if num_updates <= 0:
             return {}
-        METHODS.get(self.method).run(self, replay_buffer, num_updates, batch_size, metrics)
+        self.update(replay_buffer, num_updates, batch_size, metrics)
         return {key: torch.stack(values).mean().item() for key, values in metrics.items()}

@@ -99,6 +99,12 @@ class SACUpdater(BaseUpdater):
         )
         self.optimizer = torch.optim.Adam(unique_parameters(self.sim_loss), lr=lr, betas=betas)
 
+    def update(self, replay_buffer, num_updates: int, batch_size: int, metrics: dict) -> None:
+        """One step per batch on SAC's loss with the SRL terms, the target critics following."""
+        for _ in range(num_updates):
+            self.step(self.sim_loss, self.sample(replay_buffer, batch_size), metrics)
+            self.target_updater.step()
+
     # -- state ------------------------------------------------------------------------------
     def state_dict(self) -> dict:
         return {

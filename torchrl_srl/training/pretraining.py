@@ -153,10 +153,10 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
     num_updates = UpdateSchedule(cfg.pretrain.sample_reuse, cfg.buffer.batch_size).updates_for(
         len(dataset)
     )
-    if cfg.srl.coefs in ("auto", "dynamic") and updater.sim_loss.terms:
-        # The loss this objective trains: without an RL term the reference is the SRL norms'
-        # median (calibrate_coefficients), so the pixel auto-encoder no longer dominates.
-        loss = updater.srl_only_loss if cfg.pretrain.objective == "srl" else updater.sim_loss
+    # The loss this objective trains: without an RL term the reference is the SRL norms'
+    # median (calibrate_coefficients), so the pixel auto-encoder no longer dominates.
+    loss = updater.srl_only_loss if cfg.pretrain.objective == "srl" else updater.sim_loss
+    if cfg.srl.coefs in ("auto", "dynamic") and loss.terms:
         batches = [updater.sample(dataset, cfg.buffer.batch_size) for _ in range(8)]
         chosen = calibrate_coefficients(loss, batches, printer=log.info)
         updater.set_coefs(chosen)
@@ -167,7 +167,7 @@ def _pretrain(cfg: DictConfig, dataset: TensorDictReplayBuffer, pretrain_dir: Pa
     metrics = updater.run(dataset, num_updates, cfg.buffer.batch_size)
     log.info("pre-trained %d updates: %s", num_updates, metrics)
     if updater.dynamic is not None:
-        log.info("c_i at the end of pre-training: %s", updater.sim_loss.coefs())
+        log.info("c_i at the end of pre-training: %s", loss.coefs())
     # Written under another name, then renamed: model.pt marks the stage as finished.
     partial = pretrain_dir / "model.pt.partial"
     torch.save(model.state_dict(), partial)
