@@ -53,7 +53,9 @@ def make_dqn_loss(
     """Double DQN (eq. 2) on ``model.q_network``, with a target encoder and Q head: TorchRL's
     ``DQNLoss`` without its redundant parameter swaps (:class:`DoubleDQNLoss`). Its value network
     reads the embedding a batch holds (:func:`~torchrl_srl.modules.model.reading_embedding`):
-    ``SRLLoss`` hands it batches it has embedded.
+    ``SRLLoss`` hands it batches it has embedded. A batch that carries an acting policy's
+    ``embedding`` along (computed without gradient) drops it first: the train loop stores no
+    policy outputs in replay.
 
     Build ``HardUpdate``/``SoftUpdate`` on the returned loss (it owns the target parameters).
     """
