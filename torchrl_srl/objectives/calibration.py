@@ -15,12 +15,11 @@ It prints the measured norms and the chosen c_i.
 from __future__ import annotations
 
 import statistics
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import torch
 from tensordict import TensorDictBase
 
-from torchrl_srl.modules.embedding import reusing_embeddings
 from torchrl_srl.objectives.composition import SRLLoss, sum_losses
 
 
@@ -54,15 +53,31 @@ def embedding_gradient_norms(loss: SRLLoss, batches: Iterable[TensorDictBase]) -
             for name, term in loss.terms.items()
             if not getattr(term, "probe", False)
         }
-        if loss.rl_loss is not None:
-            with reusing_embeddings():  # differentiate through the embeddings just written
-                values["rl"] = sum_losses(loss.rl_loss(td.copy()))
+        if loss.rl_loss is not None:  # it reads the embeddings td holds: differentiated here
+            values["rl"] = sum_losses(loss.rl_loss(td.copy()))
         for name, value in values.items():
             sums[name] = sums.get(name, 0.0) + embedding_gradient_norm(value, embeddings)
         count += 1
     if count == 0:
         raise ValueError("embedding_gradient_norms needs at least one batch")
     return {name: total / count for name, total in sums.items()}
+
+
+def reference_coefficients(norms: Mapping[str, float]) -> dict[str, float]:
+    """c_i = reference / norm_i for each SRL term of ``norms`` (term -> embedding-gradient norm,
+    the RL term as ``"rl"``), the reference being the RL term's norm, or without one (or a zero
+    one) the median of the SRL norms. Terms of norm 0 are left out (nothing to scale).
+
+    >>> reference_coefficients({"rl": 2.0, "slowness": 4.0, "diversity": 1.0})
+    {'slowness': 0.5, 'diversity': 2.0}
+    >>> reference_coefficients({"slowness": 4.0, "diversity": 1.0, "inverse": 2.0})  # median 2
+    {'slowness': 0.5, 'diversity': 2.0, 'inverse': 1.0}
+    """
+    srl = {name: norm for name, norm in norms.items() if name != "rl" and norm > 0}
+    if not srl:
+        return {}
+    reference = norms.get("rl") or statistics.median(srl.values())
+    return {name: reference / norm for name, norm in srl.items()}
 
 
 def calibrate_coefficients(
@@ -92,17 +107,14 @@ def calibrate_coefficients(
     1.0
     """
     norms = embedding_gradient_norms(loss, batches)
-    srl = {name: norm for name, norm in norms.items() if name != "rl"}
-    zero = [name for name, norm in srl.items() if norm == 0.0]
+    zero = [name for name, norm in norms.items() if name != "rl" and norm == 0.0]
     if zero:
         raise ValueError(
             f"terms {zero} send no gradient to the embedding on these batches; "
             "cannot scale them (probe them, or calibrate on other batches)"
         )
     chosen = loss.coefs()
-    if srl:
-        reference = norms["rl"] if norms.get("rl") else statistics.median(srl.values())
-        chosen.update({name: reference / norm for name, norm in srl.items()})
+    chosen.update(reference_coefficients(norms))
     if apply:
         loss.set_coefs(**chosen)
     if printer is not None:
