@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: 40k
-seeds: 2
+seeds: 3
 modalities:
 - track
 - car
@@ -138,6 +138,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: sim/g-track-1/seed1
+- variant: sim
+  train_track: e-track-2
+  seed: 2
+  dir: sim/e-track-2/seed2
+- variant: sim
+  train_track: e-track-3
+  seed: 2
+  dir: sim/e-track-3/seed2
+- variant: sim
+  train_track: e-track-4
+  seed: 2
+  dir: sim/e-track-4/seed2
+- variant: sim
+  train_track: g-track-1
+  seed: 2
+  dir: sim/g-track-1/seed2
 - variant: alt
   train_track: e-track-2
   seed: 0
@@ -170,6 +186,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt/g-track-1/seed1
+- variant: alt
+  train_track: e-track-2
+  seed: 2
+  dir: alt/e-track-2/seed2
+- variant: alt
+  train_track: e-track-3
+  seed: 2
+  dir: alt/e-track-3/seed2
+- variant: alt
+  train_track: e-track-4
+  seed: 2
+  dir: alt/e-track-4/seed2
+- variant: alt
+  train_track: g-track-1
+  seed: 2
+  dir: alt/g-track-1/seed2
 - variant: alt_noqfix
   train_track: e-track-2
   seed: 0
@@ -202,3 +234,19 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_noqfix/g-track-1/seed1
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 2
+  dir: alt_noqfix/e-track-2/seed2
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 2
+  dir: alt_noqfix/e-track-3/seed2
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 2
+  dir: alt_noqfix/e-track-4/seed2
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 2
+  dir: alt_noqfix/g-track-1/seed2
