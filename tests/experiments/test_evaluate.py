@@ -83,7 +83,7 @@ def test_a_committed_pixel_run_drives_its_test_track_as_recorded():
 
 @pytest.mark.torcs
 def test_a_committed_torcs_run_drives_its_test_track_in_real_torcs():
-    # alt trained on g-track-1, seed 0 (no camera): 22.0 reward/step on e-track-4 at its last
+    # alt trained on g-track-1, seed 0 (no camera): 29.8 reward/step on e-track-4 at its last
     # evaluation; its first training episodes, random actions, averaged 0.3-0.5.
     run = COMMITTED.parent / "fig3-torcs-40k" / "alt" / "g-track-1" / "seed0"
     assert evaluate_run(run, ["e-track-4"], steps=300)["e-track-4"] > 10

@@ -28,9 +28,9 @@ def test_readmes_result_blocks_are_what_the_reports_generate():
 
 def _copy_campaign(tmp_path, change):
     report = tmp_path / "fig3"
-    committed = INDEX.parent / "fig3-torcs-40k"
+    committed = INDEX.parent / "fig3-torcs-40k" / "seeds-2"
     report.mkdir()
-    (report / "experiment.yaml").write_text((committed / "experiment.yaml").read_text())
+    (report / "experiment.yaml").write_text((committed.parent / "experiment.yaml").read_text())
     summary = json.loads((committed / "summary.json").read_text())
     change(summary)
     (report / "summary.json").write_text(json.dumps(summary))

@@ -3,6 +3,7 @@ seed: 1
 device: cpu
 threads: 1
 compile: false
+precision: fp32
 run_dir: null
 resume: null
 env:
@@ -37,15 +38,11 @@ srl:
   - inverse_dynamics
   - forward_dynamics
   probe: []
-  coefs:
-    autoencoding_track: 0.2436
-    reward_prediction: 2.722
-    slowness: 1.158
-    diversity: 0.2636
-    inverse_dynamics: 0.6012
-    forward_dynamics: 0.1007
+  coefs: auto
+  coefs_table: null
   srl_coef: 0.5
-  qfix_coef: 0.5569
+  qfix_coef: auto
+  qfix_actions: all
   alt_phase_updates: 256
 collector:
   init_random_steps: 2000
@@ -65,6 +62,7 @@ buffer:
   batch_size: 16
   sample_reuse: 16
   min_size: 256
+  random_shift: 0
 eval:
   interval_steps: 10000
   steps: 2000

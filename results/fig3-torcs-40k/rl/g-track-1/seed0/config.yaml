@@ -3,6 +3,7 @@ seed: 0
 device: cpu
 threads: 1
 compile: false
+precision: fp32
 run_dir: null
 resume: null
 env:
@@ -65,6 +66,7 @@ buffer:
   batch_size: 16
   sample_reuse: 16
   min_size: 256
+  random_shift: 0
 eval:
   interval_steps: 10000
   steps: 2000

@@ -3,6 +3,7 @@ seed: 0
 device: cpu
 threads: 1
 compile: false
+precision: fp32
 run_dir: null
 resume: null
 env:
@@ -38,14 +39,18 @@ srl:
   - forward_dynamics
   probe: []
   coefs:
-    autoencoding_track: 0.2436
-    reward_prediction: 2.722
-    slowness: 1.158
-    diversity: 0.2636
-    inverse_dynamics: 0.6012
-    forward_dynamics: 0.1007
+    autoencoding_track: 0.1068
+    reward_prediction: 1.116
+    slowness: 4.517
+    diversity: 0.09912
+    inverse_dynamics: 0.2507
+    forward_dynamics: 0.06112
+  coefs_table:
+    name: torcs_track_car
+    sha256: 6957097e806260ee
   srl_coef: 0.5
-  qfix_coef: 0.5569
+  qfix_coef: 0.4801
+  qfix_actions: all
   alt_phase_updates: 256
 collector:
   init_random_steps: 2000
@@ -65,6 +70,7 @@ buffer:
   batch_size: 16
   sample_reuse: 16
   min_size: 256
+  random_shift: 0
 eval:
   interval_steps: 10000
   steps: 2000
