@@ -18,7 +18,7 @@ SELECTIONS = sorted(p.parent for p in RESULTS.glob("*/*/table1.md"))
 
 
 def test_there_is_a_committed_report():
-    assert REPORTED, f"no results/<folder>/table1.md under {RESULTS}"
+    assert REPORTED or SELECTIONS, f"no results/<folder>[/<selection>]/table1.md under {RESULTS}"
 
 
 @pytest.mark.parametrize("folder", REPORTED, ids=[p.name for p in REPORTED])
