@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: 40k
-seeds: 3
+seeds: 4
 modalities:
 - track
 - car
@@ -154,6 +154,22 @@ runs:
   train_track: g-track-1
   seed: 2
   dir: sim/g-track-1/seed2
+- variant: sim
+  train_track: e-track-2
+  seed: 3
+  dir: sim/e-track-2/seed3
+- variant: sim
+  train_track: e-track-3
+  seed: 3
+  dir: sim/e-track-3/seed3
+- variant: sim
+  train_track: e-track-4
+  seed: 3
+  dir: sim/e-track-4/seed3
+- variant: sim
+  train_track: g-track-1
+  seed: 3
+  dir: sim/g-track-1/seed3
 - variant: alt
   train_track: e-track-2
   seed: 0
@@ -202,6 +218,22 @@ runs:
   train_track: g-track-1
   seed: 2
   dir: alt/g-track-1/seed2
+- variant: alt
+  train_track: e-track-2
+  seed: 3
+  dir: alt/e-track-2/seed3
+- variant: alt
+  train_track: e-track-3
+  seed: 3
+  dir: alt/e-track-3/seed3
+- variant: alt
+  train_track: e-track-4
+  seed: 3
+  dir: alt/e-track-4/seed3
+- variant: alt
+  train_track: g-track-1
+  seed: 3
+  dir: alt/g-track-1/seed3
 - variant: alt_noqfix
   train_track: e-track-2
   seed: 0
@@ -250,3 +282,19 @@ runs:
   train_track: g-track-1
   seed: 2
   dir: alt_noqfix/g-track-1/seed2
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 3
+  dir: alt_noqfix/e-track-2/seed3
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 3
+  dir: alt_noqfix/e-track-3/seed3
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 3
+  dir: alt_noqfix/e-track-4/seed3
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 3
+  dir: alt_noqfix/g-track-1/seed3
