@@ -170,6 +170,22 @@ runs:
   train_track: g-track-1
   seed: 3
   dir: sim/g-track-1/seed3
+- variant: sim
+  train_track: e-track-2
+  seed: 4
+  dir: sim/e-track-2/seed4
+- variant: sim
+  train_track: e-track-3
+  seed: 4
+  dir: sim/e-track-3/seed4
+- variant: sim
+  train_track: e-track-4
+  seed: 4
+  dir: sim/e-track-4/seed4
+- variant: sim
+  train_track: g-track-1
+  seed: 4
+  dir: sim/g-track-1/seed4
 - variant: alt
   train_track: e-track-2
   seed: 0
@@ -234,6 +250,22 @@ runs:
   train_track: g-track-1
   seed: 3
   dir: alt/g-track-1/seed3
+- variant: alt
+  train_track: e-track-2
+  seed: 4
+  dir: alt/e-track-2/seed4
+- variant: alt
+  train_track: e-track-3
+  seed: 4
+  dir: alt/e-track-3/seed4
+- variant: alt
+  train_track: e-track-4
+  seed: 4
+  dir: alt/e-track-4/seed4
+- variant: alt
+  train_track: g-track-1
+  seed: 4
+  dir: alt/g-track-1/seed4
 - variant: alt_noqfix
   train_track: e-track-2
   seed: 0
@@ -298,3 +330,19 @@ runs:
   train_track: g-track-1
   seed: 3
   dir: alt_noqfix/g-track-1/seed3
+- variant: alt_noqfix
+  train_track: e-track-2
+  seed: 4
+  dir: alt_noqfix/e-track-2/seed4
+- variant: alt_noqfix
+  train_track: e-track-3
+  seed: 4
+  dir: alt_noqfix/e-track-3/seed4
+- variant: alt_noqfix
+  train_track: e-track-4
+  seed: 4
+  dir: alt_noqfix/e-track-4/seed4
+- variant: alt_noqfix
+  train_track: g-track-1
+  seed: 4
+  dir: alt_noqfix/g-track-1/seed4
