@@ -1,7 +1,7 @@
 experiment: fig3
 figure: fig3
 budget: 40k
-seeds: 4
+seeds: 5
 modalities:
 - track
 - car
