@@ -77,3 +77,40 @@ def test_export_does_not_list_runs_already_exported_as_not_complete(tmp_path):
 
     assert exported == [] and pending == ["rl/track2/seed0", "rl/track3/seed0", "rl/track4/seed0"]
     assert (earlier / BEST_PARAMETERS).read_bytes() == b"exported before"
+
+
+def test_a_shared_variants_run_is_exported_into_its_own_folder_once_and_named_there(tmp_path):
+    # fig5's rl is fig3's: the fig5 manifest names its run ../fig3-smoke/rl/track1/seed0. Exported
+    # through fig5 before fig5's own folder exists, it must still land in (or be found in) the
+    # sibling fig3 folder, and its records name it as fig3's export does.
+    root, git = tmp_path / "scratch", tmp_path / "git"
+    experiment = load_experiment(CONFIG_DIR, "fig5")
+    runs = expand_grid(
+        CONFIG_DIR,
+        experiment,
+        seeds=1,
+        budget="smoke",
+        results_root=root,
+        variants=["rl"],
+        train_tracks=["track1", "track2"],
+    )
+    folder = root / "fig5-smoke"
+    write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    assert read_manifest(folder).runs[0].dir == "../fig3-smoke/rl/track1/seed0"
+    cfg = load_config(
+        "rl_torcs", "budget=smoke", "logger.progress_bar=false", "env.modalities=[track,car]"
+    )
+    committed = git / "fig3-smoke" / "rl" / "track1" / "seed0"  # fig3's export made it before
+    committed.mkdir(parents=True)
+    (committed / BEST_PARAMETERS).write_bytes(b"exported before")
+    (root / runs[0].run_id).mkdir(parents=True)
+    (root / runs[0].run_id / "model.pt").write_bytes(b"a finished run in scratch")
+    train(cfg, root / runs[1].run_id)
+
+    exported, pending = export_folder(folder, git / "fig5-smoke")
+
+    assert exported == ["../fig3-smoke/rl/track2/seed0"] and pending == []
+    assert (committed / BEST_PARAMETERS).read_bytes() == b"exported before"  # not redone
+    copied = git / "fig3-smoke" / "rl" / "track2" / "seed0"
+    records = [json.loads(line) for line in (copied / "eval.jsonl").read_text().splitlines()]
+    assert {r["run"] for r in records} == {"rl/track2/seed0"}

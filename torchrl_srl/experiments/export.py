@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -72,17 +73,26 @@ def export_folder(folder: Path, dest: Path) -> tuple[list[str], list[str]]:
     manifest = read_manifest(folder)
     exported, pending = [], []
     for run in manifest.runs:
-        source, target = (folder / run.dir).resolve(), dest / run.dir
+        # A variant shared with another experiment has its run in that one's folder
+        # (``../fig3-torcs-40k/alt/...``): normalised, its target is there even before ``dest``
+        # exists, and its records name it as that folder's own export does.
+        source, target = (folder / run.dir).resolve(), Path(os.path.normpath(dest / run.dir))
         if (target / BEST_PARAMETERS).exists():
             continue  # exported before (its source may be gone, or an export itself)
         if not (source / "model.pt").exists():
             pending.append(run.dir)
             continue
-        export_run(source, target, run.dir)
+        export_run(source, target, _name_in_its_folder(run.dir))
         exported.append(run.dir)
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(folder / MANIFEST, dest / MANIFEST)
     return exported, pending
+
+
+def _name_in_its_folder(run_dir: str) -> str:
+    """``alt/track1/seed0`` for ``alt/track1/seed0`` and for ``../fig3-short/alt/track1/seed0``."""
+    parts = Path(run_dir).parts
+    return str(Path(*parts[2:])) if parts[0] == os.pardir else run_dir
 
 
 def main(argv: list[str] | None = None) -> None:
