@@ -9,6 +9,7 @@ from torchrl_srl.experiments.results_doc import (
     DOCUMENT,
     INDEX,
     README,
+    claims_by_seeds,
     results_markdown,
     with_readme_blocks,
 )
@@ -57,3 +58,28 @@ def test_a_readme_without_the_block_is_named(tmp_path):
     index = _copy_campaign(tmp_path, lambda summary: None)
     with pytest.raises(ValueError, match=r"README\.md has no block <!-- results:copy -->"):
         with_readme_blocks("no blocks here\n", index)
+
+
+def test_claims_by_seeds_puts_each_check_of_each_report_in_its_column(tmp_path):
+    def report(name, seeds, probability, verdict):
+        folder = tmp_path / name
+        folder.mkdir()
+        check = {"check": "alt > rl on test", "probability": probability, "verdict": verdict}
+        claim = {"claim": "SRL helps", "verdict": verdict, "checks": [check | {"ci": [0.6, 0.9]}]}
+        later = {
+            "check": "sim > rl on test",
+            "probability": 0.4,
+            "ci": [None, None],
+            "verdict": "n.r.",
+        }
+        claims = [claim] if seeds == 2 else [claim | {"checks": [*claim["checks"], later]}]
+        (folder / "summary.json").write_text(json.dumps({"seeds": seeds, "claims": claims}))
+        return folder
+
+    lines = claims_by_seeds([report("two", 2, 0.75, "holds"), report("five", 5, 0.55, "n.r.")])
+    assert lines[2] == "| claim: check | seeds 0-1 | seeds 0-4 |"
+    assert lines[4] == (
+        "| SRL helps: `alt > rl on test` | 0.75 [0.60, 0.90] holds | 0.55 [0.60, 0.90] n.r. |"
+    )
+    # a check only the later report has: '-' where the earlier has none, and no CI named
+    assert lines[5].startswith("| SRL helps: `sim > rl on test` | - | 0.40 (no CI")

@@ -171,7 +171,7 @@ def _compare(a: str, b: str, matrices: dict, table: list[dict]) -> dict:
     finding = (
         f"test performance of {a} > {b} on {test_wins} of {test_a.shape[1]} (train, test) "
         f"pairs, train performance on {train_wins} of {train_a.shape[1]} tracks; "
-        f"P({a} > {b}) on test = {p:.2f} {_interval(low, high, 2)}"
+        f"P({a} > {b}) on test = {p:.2f} {interval_text(low, high, 2)}"
     )
     return {
         "better": a,
@@ -252,7 +252,7 @@ def claim_lines(claim: dict) -> list[str]:
         a, b, kind = CHECK.match(check["check"]).groups()
         lines.append(
             f"  - {a} > {b} on {ON[kind]}: P = {check['probability']:.2f} "
-            f"{_interval(*check['ci'], 2)}, {check['verdict']}"
+            f"{interval_text(*check['ci'], 2)}, {check['verdict']}"
         )
     return lines
 
@@ -313,7 +313,7 @@ def _diagnostics(by_variant: dict[str, list[RunRecords]]) -> dict:
     return summary
 
 
-def _interval(low, high, digits: int) -> str:
+def interval_text(low, high, digits: int) -> str:
     """``[low, high]``, or why there is none (NaN in a finding, null in summary.json)."""
     if low is None or high is None or not (math.isfinite(low) and math.isfinite(high)):
         return "(no CI: one run a task)"
@@ -335,7 +335,7 @@ def report_markdown(summary: dict) -> str:
     def score(entry: dict) -> str:
         return (
             f"{entry['mean']:.3f} ± {entry['half_std']:.3f} | "
-            f"{entry['iqm']:.3f} {_interval(*entry['iqm_ci'], 3)}"
+            f"{entry['iqm']:.3f} {interval_text(*entry['iqm_ci'], 3)}"
         )
 
     def stalled(entry: dict) -> str:

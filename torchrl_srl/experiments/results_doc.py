@@ -5,7 +5,8 @@
 The campaigns are listed in ``results/campaigns.yaml`` (a report folder and a title each). For
 each, ``results/README.md`` has what was run (from the folder's manifest and summary), the
 figure, the final normalised performance, the paper's claims with their verdicts and Table I,
-all from the report's ``summary.json``. A campaign with a ``readme`` name also has its IQM table
+all from the report's ``summary.json``; with ``earlier`` (reports of its first seeds, made
+while later seeds ran), a table of how each claim's checks moved as seeds were added. A campaign with a ``readme`` name also has its IQM table
 and one line per claim in README.md, between ``<!-- results:<name> -->`` and
 ``<!-- /results:<name> -->``, rewritten in place. No number in either is typed by hand, and a
 test checks both against the reports. What a reader should make of the numbers stays in prose
@@ -23,7 +24,7 @@ from omegaconf import OmegaConf
 
 from torchrl_srl.errors import input_errors
 from torchrl_srl.experiments.manifest import read_manifest
-from torchrl_srl.experiments.report import STALLED_REWARD, claim_lines
+from torchrl_srl.experiments.report import STALLED_REWARD, claim_lines, interval_text
 from torchrl_srl.experiments.table1 import table1_markdown
 
 REPO = Path(__file__).resolve().parents[2]
@@ -37,8 +38,11 @@ def _grid_folder(report: Path) -> Path:
     return report if (report / "experiment.yaml").exists() else report.parent
 
 
-def campaign_section(report: Path, title: str, document_dir: Path) -> list[str]:
-    """The lines of one campaign: setting, figure, final scores, claims, Table I."""
+def campaign_section(
+    report: Path, title: str, document_dir: Path, earlier: list[Path] = ()
+) -> list[str]:
+    """The lines of one campaign: setting, figure, final scores, claims (and how they moved
+    from the ``earlier`` reports' seeds to this one's), Table I."""
     summary = json.loads((report / "summary.json").read_text())
     manifest = read_manifest(_grid_folder(report))
     sensors = manifest.get("modalities") or ["pixels", "track", "car"]
@@ -76,6 +80,8 @@ def campaign_section(report: Path, title: str, document_dir: Path) -> list[str]:
         ]
         for claim in summary["claims"]:
             lines += claim_lines(claim)
+        if earlier:
+            lines += ["", *claims_by_seeds([*earlier, report])]
     lines += [
         "",
         "Table I, the best variant per (train, evaluation) track, the diagonal training "
@@ -102,6 +108,35 @@ def iqm_table(summary: dict) -> list[str]:
             f"{stalled['pairs']} of {stalled['of']} |"
         )
     return lines
+
+
+def claims_by_seeds(reports: list[Path]) -> list[str]:
+    """A table of every claim check's P(improvement) [95% CI] and verdict in each report (the
+    same grid at more and more seeds), a column per report."""
+    summaries = [json.loads((report / "summary.json").read_text()) for report in reports]
+    heads = [f"seeds 0-{summary['seeds'] - 1}" for summary in summaries]
+    lines = [
+        "How each check moved as seeds were added (P [95% CI], verdict):",
+        "",
+        f"| claim: check | {' | '.join(heads)} |",
+        "|---|" + "---|" * len(heads),
+    ]
+    checks = {}  # (claim, check) -> {column: check entry}
+    for column, summary in enumerate(summaries):
+        for claim in summary.get("claims", []):
+            for check in claim["checks"]:
+                checks.setdefault((claim["claim"], check["check"]), {})[column] = check
+    for (claim, check), by_column in checks.items():
+        cells = [
+            _check_cell(by_column[column]) if column in by_column else "-"
+            for column in range(len(summaries))
+        ]
+        lines.append(f"| {claim}: `{check}` | {' | '.join(cells)} |")
+    return lines
+
+
+def _check_cell(check: dict) -> str:
+    return f"{check['probability']:.2f} {interval_text(*check['ci'], 2)} {check['verdict']}"
 
 
 def readme_block(report: Path) -> list[str]:
@@ -149,7 +184,8 @@ def results_markdown(index: Path = INDEX, document: Path = DOCUMENT) -> str:
     ]
     for campaign in campaigns:
         report = (index.parent / campaign.report).resolve()
-        lines += campaign_section(report, campaign.title, document.parent.resolve())
+        earlier = [(index.parent / path).resolve() for path in campaign.get("earlier", [])]
+        lines += campaign_section(report, campaign.title, document.parent.resolve(), earlier)
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
