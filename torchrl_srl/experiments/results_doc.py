@@ -6,9 +6,9 @@ The campaigns are listed in ``results/campaigns.yaml`` (a report folder and a ti
 each, ``results/README.md`` has what was run (from the folder's manifest and summary), the
 figure, the final normalised performance, the paper's claims with their verdicts and Table I,
 all from the report's ``summary.json``; with ``earlier`` (reports of its first seeds, made
-while later seeds ran), a table of how each claim's checks moved as seeds were added. A campaign with a ``readme`` name also has its IQM table
-and one line per claim in README.md, between ``<!-- results:<name> -->`` and
-``<!-- /results:<name> -->``, rewritten in place. No number in either is typed by hand, and a
+while later seeds ran), a table of how each claim's checks moved as seeds were added. A
+campaign with a ``readme`` name also has its IQM table and one line per claim in README.md,
+between ``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``, rewritten in place. No number in either is typed by hand, and a
 test checks both against the reports. What a reader should make of the numbers stays in prose
 around the blocks.
 """
@@ -39,7 +39,7 @@ def _grid_folder(report: Path) -> Path:
 
 
 def campaign_section(
-    report: Path, title: str, document_dir: Path, earlier: list[Path] = ()
+    report: Path, title: str, document_dir: Path, earlier: tuple[Path, ...] | list[Path] = ()
 ) -> list[str]:
     """The lines of one campaign: setting, figure, final scores, claims (and how they moved
     from the ``earlier`` reports' seeds to this one's), Table I."""
