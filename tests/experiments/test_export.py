@@ -13,9 +13,9 @@ from torchrl_srl.experiments.manifest import read_manifest, write_manifest
 from torchrl_srl.training import train
 
 
-def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_rest(tmp_path):
-    root, dest = tmp_path / "results", tmp_path / "git" / "fig3-smoke"
-    experiment = load_experiment(CONFIG_DIR, "fig3")
+def _rl_grid(root, experiment_name: str, train_tracks=None):
+    """(folder, runs): a smoke grid of ``rl`` runs of the experiment, its manifest written."""
+    experiment = load_experiment(CONFIG_DIR, experiment_name)
     runs = expand_grid(
         CONFIG_DIR,
         experiment,
@@ -23,10 +23,16 @@ def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_r
         budget="smoke",
         results_root=root,
         variants=["rl"],
-        train_tracks=["track1", "track2"],
+        train_tracks=train_tracks,
     )
-    folder = root / "fig3-smoke"
+    folder = root / f"{experiment_name}-smoke"
     write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    return folder, runs
+
+
+def test_export_copies_complete_runs_records_and_best_parameters_and_skips_the_rest(tmp_path):
+    root, dest = tmp_path / "results", tmp_path / "git" / "fig3-smoke"
+    folder, runs = _rl_grid(root, "fig3", ["track1", "track2"])
     done = root / runs[0].run_id
     cfg = load_config(
         "rl_torcs", "budget=smoke", "logger.progress_bar=false", "env.modalities=[track,car]"
@@ -62,12 +68,7 @@ def test_export_does_not_list_runs_already_exported_as_not_complete(tmp_path):
     # A campaign launched into scratch from a copy of the committed folder: the runs exported
     # earlier have no model.pt there, yet they are done, not "not complete yet".
     root, dest = tmp_path / "scratch", tmp_path / "git" / "fig3-smoke"
-    experiment = load_experiment(CONFIG_DIR, "fig3")
-    runs = expand_grid(
-        CONFIG_DIR, experiment, seeds=1, budget="smoke", results_root=root, variants=["rl"]
-    )
-    folder = root / "fig3-smoke"
-    write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    folder, runs = _rl_grid(root, "fig3")
     earlier = dest / "rl" / "track1" / "seed0"
     earlier.mkdir(parents=True)
     (earlier / BEST_PARAMETERS).write_bytes(b"exported before")
@@ -84,18 +85,7 @@ def test_a_shared_variants_run_is_exported_into_its_own_folder_once_and_named_th
     # through fig5 before fig5's own folder exists, it must still land in (or be found in) the
     # sibling fig3 folder, and its records name it as fig3's export does.
     root, git = tmp_path / "scratch", tmp_path / "git"
-    experiment = load_experiment(CONFIG_DIR, "fig5")
-    runs = expand_grid(
-        CONFIG_DIR,
-        experiment,
-        seeds=1,
-        budget="smoke",
-        results_root=root,
-        variants=["rl"],
-        train_tracks=["track1", "track2"],
-    )
-    folder = root / "fig5-smoke"
-    write_manifest(folder, root, experiment, runs, budget="smoke", seeds=1)
+    folder, runs = _rl_grid(root, "fig5", ["track1", "track2"])
     assert read_manifest(folder).runs[0].dir == "../fig3-smoke/rl/track1/seed0"
     cfg = load_config(
         "rl_torcs", "budget=smoke", "logger.progress_bar=false", "env.modalities=[track,car]"
