@@ -1,7 +1,7 @@
 experiment: fig5
 figure: fig5
 budget: 40k
-seeds: 1
+seeds: 2
 modalities:
 - track
 - car
@@ -58,6 +58,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: alt_no_autoencoding/g-track-1/seed0
+- variant: alt_no_autoencoding
+  train_track: e-track-2
+  seed: 1
+  dir: alt_no_autoencoding/e-track-2/seed1
+- variant: alt_no_autoencoding
+  train_track: e-track-3
+  seed: 1
+  dir: alt_no_autoencoding/e-track-3/seed1
+- variant: alt_no_autoencoding
+  train_track: e-track-4
+  seed: 1
+  dir: alt_no_autoencoding/e-track-4/seed1
+- variant: alt_no_autoencoding
+  train_track: g-track-1
+  seed: 1
+  dir: alt_no_autoencoding/g-track-1/seed1
 - variant: alt_no_reward_prediction
   train_track: e-track-2
   seed: 0
@@ -74,6 +90,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: alt_no_reward_prediction/g-track-1/seed0
+- variant: alt_no_reward_prediction
+  train_track: e-track-2
+  seed: 1
+  dir: alt_no_reward_prediction/e-track-2/seed1
+- variant: alt_no_reward_prediction
+  train_track: e-track-3
+  seed: 1
+  dir: alt_no_reward_prediction/e-track-3/seed1
+- variant: alt_no_reward_prediction
+  train_track: e-track-4
+  seed: 1
+  dir: alt_no_reward_prediction/e-track-4/seed1
+- variant: alt_no_reward_prediction
+  train_track: g-track-1
+  seed: 1
+  dir: alt_no_reward_prediction/g-track-1/seed1
 - variant: alt_no_slowness_diversity
   train_track: e-track-2
   seed: 0
@@ -90,6 +122,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: alt_no_slowness_diversity/g-track-1/seed0
+- variant: alt_no_slowness_diversity
+  train_track: e-track-2
+  seed: 1
+  dir: alt_no_slowness_diversity/e-track-2/seed1
+- variant: alt_no_slowness_diversity
+  train_track: e-track-3
+  seed: 1
+  dir: alt_no_slowness_diversity/e-track-3/seed1
+- variant: alt_no_slowness_diversity
+  train_track: e-track-4
+  seed: 1
+  dir: alt_no_slowness_diversity/e-track-4/seed1
+- variant: alt_no_slowness_diversity
+  train_track: g-track-1
+  seed: 1
+  dir: alt_no_slowness_diversity/g-track-1/seed1
 - variant: alt_no_dynamics
   train_track: e-track-2
   seed: 0
@@ -106,6 +154,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: alt_no_dynamics/g-track-1/seed0
+- variant: alt_no_dynamics
+  train_track: e-track-2
+  seed: 1
+  dir: alt_no_dynamics/e-track-2/seed1
+- variant: alt_no_dynamics
+  train_track: e-track-3
+  seed: 1
+  dir: alt_no_dynamics/e-track-3/seed1
+- variant: alt_no_dynamics
+  train_track: e-track-4
+  seed: 1
+  dir: alt_no_dynamics/e-track-4/seed1
+- variant: alt_no_dynamics
+  train_track: g-track-1
+  seed: 1
+  dir: alt_no_dynamics/g-track-1/seed1
 - variant: alt_no_temporal
   train_track: e-track-2
   seed: 0
@@ -122,6 +186,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: alt_no_temporal/g-track-1/seed0
+- variant: alt_no_temporal
+  train_track: e-track-2
+  seed: 1
+  dir: alt_no_temporal/e-track-2/seed1
+- variant: alt_no_temporal
+  train_track: e-track-3
+  seed: 1
+  dir: alt_no_temporal/e-track-3/seed1
+- variant: alt_no_temporal
+  train_track: e-track-4
+  seed: 1
+  dir: alt_no_temporal/e-track-4/seed1
+- variant: alt_no_temporal
+  train_track: g-track-1
+  seed: 1
+  dir: alt_no_temporal/g-track-1/seed1
 - variant: alt
   train_track: e-track-2
   seed: 0
@@ -138,6 +218,22 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: ../fig3-torcs-40k/alt/g-track-1/seed0
+- variant: alt
+  train_track: e-track-2
+  seed: 1
+  dir: ../fig3-torcs-40k/alt/e-track-2/seed1
+- variant: alt
+  train_track: e-track-3
+  seed: 1
+  dir: ../fig3-torcs-40k/alt/e-track-3/seed1
+- variant: alt
+  train_track: e-track-4
+  seed: 1
+  dir: ../fig3-torcs-40k/alt/e-track-4/seed1
+- variant: alt
+  train_track: g-track-1
+  seed: 1
+  dir: ../fig3-torcs-40k/alt/g-track-1/seed1
 - variant: rl
   train_track: e-track-2
   seed: 0
@@ -154,3 +250,19 @@ runs:
   train_track: g-track-1
   seed: 0
   dir: ../fig3-torcs-40k/rl/g-track-1/seed0
+- variant: rl
+  train_track: e-track-2
+  seed: 1
+  dir: ../fig3-torcs-40k/rl/e-track-2/seed1
+- variant: rl
+  train_track: e-track-3
+  seed: 1
+  dir: ../fig3-torcs-40k/rl/e-track-3/seed1
+- variant: rl
+  train_track: e-track-4
+  seed: 1
+  dir: ../fig3-torcs-40k/rl/e-track-4/seed1
+- variant: rl
+  train_track: g-track-1
+  seed: 1
+  dir: ../fig3-torcs-40k/rl/g-track-1/seed1
