@@ -8,9 +8,9 @@ figure, the final normalised performance, the paper's claims with their verdicts
 all from the report's ``summary.json``; with ``earlier`` (reports of its first seeds, made
 while later seeds ran), a table of how each claim's checks moved as seeds were added. A
 campaign with a ``readme`` name also has its IQM table and one line per claim in README.md,
-between ``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``, rewritten in place. No number in either is typed by hand, and a
-test checks both against the reports. What a reader should make of the numbers stays in prose
-around the blocks.
+between ``<!-- results:<name> -->`` and ``<!-- /results:<name> -->``, rewritten in place. No
+number in either is typed by hand, and a test checks both against the reports. What a reader
+should make of the numbers stays in prose around the blocks.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from omegaconf import OmegaConf
@@ -39,7 +40,7 @@ def _grid_folder(report: Path) -> Path:
 
 
 def campaign_section(
-    report: Path, title: str, document_dir: Path, earlier: tuple[Path, ...] | list[Path] = ()
+    report: Path, title: str, document_dir: Path, earlier: Sequence[Path] = ()
 ) -> list[str]:
     """The lines of one campaign: setting, figure, final scores, claims (and how they moved
     from the ``earlier`` reports' seeds to this one's), Table I."""
@@ -110,7 +111,7 @@ def iqm_table(summary: dict) -> list[str]:
     return lines
 
 
-def claims_by_seeds(reports: list[Path]) -> list[str]:
+def claims_by_seeds(reports: Sequence[Path]) -> list[str]:
     """A table of every claim check's P(improvement) [95% CI] and verdict in each report (the
     same grid at more and more seeds), a column per report."""
     summaries = [json.loads((report / "summary.json").read_text()) for report in reports]
