@@ -8,6 +8,9 @@ campaigns:
     title: "Fig. 3 on real TORCS with range finders and speeds (no camera)"
     readme: fig3-torcs-40k
     earlier: [fig3-torcs-40k/seeds-2, fig3-torcs-40k/seeds-3]
+  - report: fig5-torcs-40k
+    title: "Fig. 5 on real TORCS: the ablation, range finders and speeds (no camera)"
+    earlier: [fig5-torcs-40k/seeds-1]
   - report: fig3-short/seeds-2
     title: "Fig. 3 on the stand-in with all three sensors"
     readme: fig3-short

@@ -83,3 +83,11 @@ def test_claims_by_seeds_puts_each_check_of_each_report_in_its_column(tmp_path):
     )
     # a check only the later report has: '-' where the earlier has none, and no CI named
     assert lines[5].startswith("| SRL helps: `sim > rl on test` | - | 0.40 (no CI")
+
+
+def test_claims_by_seeds_names_a_one_seed_report_by_its_seed(tmp_path):
+    for name, seeds in (("one", 1), ("two", 2)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "summary.json").write_text(json.dumps({"seeds": seeds, "claims": []}))
+    lines = claims_by_seeds([tmp_path / "one", tmp_path / "two"])
+    assert lines[2] == "| claim: check | seed 0 | seeds 0-1 |"

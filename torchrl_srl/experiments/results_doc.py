@@ -115,7 +115,7 @@ def claims_by_seeds(reports: Sequence[Path]) -> list[str]:
     """A table of every claim check's P(improvement) [95% CI] and verdict in each report (the
     same grid at more and more seeds), a column per report."""
     summaries = [json.loads((report / "summary.json").read_text()) for report in reports]
-    heads = [f"seeds 0-{summary['seeds'] - 1}" for summary in summaries]
+    heads = [_seeds_head(summary["seeds"]) for summary in summaries]
     lines = [
         "How each check moved as seeds were added (P [95% CI], verdict):",
         "",
@@ -134,6 +134,11 @@ def claims_by_seeds(reports: Sequence[Path]) -> list[str]:
         ]
         lines.append(f"| {claim}: `{check}` | {' | '.join(cells)} |")
     return lines
+
+
+def _seeds_head(seeds: int) -> str:
+    """``seed 0`` for a one-seed report, ``seeds 0-4`` for five."""
+    return "seed 0" if seeds == 1 else f"seeds 0-{seeds - 1}"
 
 
 def _check_cell(check: dict) -> str:
