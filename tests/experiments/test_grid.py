@@ -214,6 +214,14 @@ def test_a_launch_of_some_variants_adds_to_the_folders_manifest_instead_of_repla
     ]
 
 
+def test_the_manifest_says_whose_claims_the_experiment_checks(tmp_path):
+    for name, by in (("fig3", "paper"), ("dynamic", "ours")):
+        experiment = load_experiment(CONFIG_DIR, name)
+        runs = _grid(name, tmp_path, train_tracks=["track1"])
+        write_manifest(tmp_path / name, tmp_path, experiment, runs, budget="short", seeds=2)
+        assert read_manifest(tmp_path / name).claims_by == by
+
+
 def test_augment_shifts_its_own_runs_pixels_and_shares_fig3s_rl_and_alt(tmp_path):
     fig3 = {r.run_id for r in _grid("fig3", tmp_path)}
     runs = _grid("augment", tmp_path)

@@ -217,6 +217,25 @@ def test_each_claim_gets_a_verdict_from_the_interval_of_its_checks(results_folde
     assert "- **alt learns faster**: holds (holds 2 of 2 checks)" in table
 
 
+def test_claims_the_experiment_calls_ours_are_not_headed_as_the_papers(results_folder):
+    assert "## The paper's claims (§V)" in write_report(results_folder)["table"].read_text()
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    manifest.claims_by = "ours"  # e.g. dynamic scaling, which §V leaves to future work
+    OmegaConf.save(manifest, results_folder / "experiment.yaml")
+    paths = write_report(results_folder)
+    table = paths["table"].read_text()
+    assert "## Our claims (not the paper's)" in table and "paper's claims" not in table
+    assert json.loads(paths["summary"].read_text())["claims_by"] == "ours"
+
+
+def test_an_unknown_claims_by_is_named(results_folder):
+    manifest = OmegaConf.load(results_folder / "experiment.yaml")
+    manifest.claims_by = "theirs"
+    OmegaConf.save(manifest, results_folder / "experiment.yaml")
+    with pytest.raises(ValueError, match=r"claims_by='theirs' in fig3: expected one of"):
+        build_summary(results_folder)
+
+
 def test_a_check_two_variants_do_not_separate_is_not_resolved(results_folder):
     # rl against itself: P = 0.5 with a CI around it.
     _with_claims(results_folder, [{"claim": "a tie", "expect": ["rl > rl on test"]}])

@@ -54,6 +54,14 @@ def test_a_changed_report_changes_the_document_and_the_block(tmp_path):
     assert "- **alt without Q-fix generalises best**:" in block  # one line per claim
 
 
+def test_our_claims_are_not_headed_as_the_papers_in_the_document_and_the_block(tmp_path):
+    index = _copy_campaign(tmp_path, lambda summary: summary.update(claims_by="ours"))
+    text = results_markdown(index, tmp_path / "README.md")
+    block = with_readme_blocks("<!-- results:copy -->\n<!-- /results:copy -->\n", index)
+    for generated in (text, block):
+        assert "Our claims (not the paper's)" in generated and "paper's claims" not in generated
+
+
 def test_a_readme_without_the_block_is_named(tmp_path):
     index = _copy_campaign(tmp_path, lambda summary: None)
     with pytest.raises(ValueError, match=r"README\.md has no block <!-- results:copy -->"):

@@ -66,6 +66,7 @@ def write_manifest(
         "coefs_table": coefs_table,  # null: each run calibrated its own c_i
         "compare": OmegaConf.to_container(experiment.get("compare", [])),
         "claims": OmegaConf.to_container(experiment.get("claims", [])),
+        "claims_by": experiment.get("claims_by", "paper"),
     }
     launched = [
         {

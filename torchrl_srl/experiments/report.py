@@ -116,6 +116,8 @@ def build_summary(
             "comparisons": comparisons,
             "findings": [c["finding"] for c in comparisons] + _table_findings(table),
             **({"claims": claims} if claims else {}),
+            # Only where they are not the paper's: the summaries of its experiments stay as made.
+            **({"claims_by": by} if claims and (by := claims_by(manifest)) != "paper" else {}),
             "diagnostics": _diagnostics(by_variant),
         }
     )
@@ -191,14 +193,32 @@ CHECK = re.compile(r"^(\w+) > (\w+) on (test|train|speed)$")
 #: Where a folder whose manifest predates ``claims`` finds its experiment's.
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "recipes" / "config" / "experiment"
 ON = {"test": "test pairs", "train": "train tracks", "speed": "training speed"}
+#: Whose claims an experiment checks, and how a report heads them.
+CLAIMS_BY = ("paper", "ours")
+CLAIMS_HEAD = {"paper": "The paper's claims (§V)", "ours": "Our claims (not the paper's)"}
 
 
 def claims_of(manifest) -> list:
     """The experiment's claims: its manifest's, else its config's in this checkout, else none."""
-    if "claims" in manifest:
-        return list(manifest.claims)
+    return list(_experiment_key(manifest, "claims", []))
+
+
+def claims_by(manifest) -> str:
+    """Whose claims they are: ``paper`` (§V's statements) or ``ours`` (e.g. dynamic scaling,
+    which the paper leaves to future work)."""
+    by = _experiment_key(manifest, "claims_by", "paper")
+    if by not in CLAIMS_BY:
+        raise ValueError(f"claims_by={by!r} in {manifest.experiment}: expected one of {CLAIMS_BY}")
+    return by
+
+
+def _experiment_key(manifest, key: str, default):
+    """``key`` of the manifest, else of the experiment's config in this checkout (a manifest
+    written before the key existed), else ``default``."""
+    if key in manifest:
+        return manifest[key]
     path = EXPERIMENTS / f"{manifest.experiment}.yaml"
-    return list(OmegaConf.load(path).get("claims", [])) if path.exists() else []
+    return OmegaConf.load(path).get(key, default) if path.exists() else default
 
 
 def _claim(entry, matrices: dict) -> dict:
@@ -397,7 +417,7 @@ def _claims_section(summary: dict) -> list[str]:
     if not summary.get("claims"):
         return []
     lines = [
-        "## The paper's claims",
+        f"## {claims_head(summary)}",
         "",
         "Each check is P(improvement) with its stratified-bootstrap 95% CI: holds (CI above "
         "0.5), reversed (below), not resolved (it contains 0.5). Training speed: the mean of a "
@@ -407,6 +427,11 @@ def _claims_section(summary: dict) -> list[str]:
     for claim in summary["claims"]:
         lines += claim_lines(claim)
     return [*lines, ""]
+
+
+def claims_head(summary: dict) -> str:
+    """``The paper's claims (§V)``, or ``Our claims (not the paper's)`` for ours."""
+    return CLAIMS_HEAD[summary.get("claims_by", "paper")]
 
 
 def report_folder(folder: Path, seeds: int | None, variants: list[str] | None) -> Path:

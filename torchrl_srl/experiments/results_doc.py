@@ -25,7 +25,12 @@ from omegaconf import OmegaConf
 
 from torchrl_srl.errors import input_errors
 from torchrl_srl.experiments.manifest import read_manifest
-from torchrl_srl.experiments.report import STALLED_REWARD, claim_lines, interval_text
+from torchrl_srl.experiments.report import (
+    STALLED_REWARD,
+    claim_lines,
+    claims_head,
+    interval_text,
+)
 from torchrl_srl.experiments.table1 import table1_markdown
 
 REPO = Path(__file__).resolve().parents[2]
@@ -75,7 +80,7 @@ def campaign_section(
     if summary.get("claims"):
         lines += [
             "",
-            "The paper's claims (§V), each check P(improvement) with its 95% CI: holds (CI "
+            f"{claims_head(summary)}, each check P(improvement) with its 95% CI: holds (CI "
             "above 0.5), reversed (below), not resolved (it contains 0.5):",
             "",
         ]
@@ -150,7 +155,7 @@ def readme_block(report: Path) -> list[str]:
     summary = json.loads((report / "summary.json").read_text())
     lines = iqm_table(summary)
     if summary.get("claims"):
-        lines += ["", "The paper's claims (§V), as the report judges them:", ""]
+        lines += ["", f"{claims_head(summary)}, as the report judges them:", ""]
         lines += [claim_lines(claim)[0] for claim in summary["claims"]]
     return lines
 

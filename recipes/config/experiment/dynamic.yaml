@@ -9,6 +9,7 @@ variants:
   sim: {from: fig3}
   alt: {from: fig3}
 compare: [[sim_dynamic, sim], [alt_dynamic, alt]]
+claims_by: ours            # not the paper's: §V leaves dynamic scaling to future work
 claims:
   - claim: "dynamic scaling matches or beats the once-chosen table on the training tracks"
     expect: [sim_dynamic > sim on train, alt_dynamic > alt on train]
