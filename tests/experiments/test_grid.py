@@ -4,6 +4,7 @@ from omegaconf import OmegaConf
 from tests.experiments.conftest import CONFIG_DIR
 from torchrl_srl.experiments.grid import expand_grid, experiment_names, load_experiment
 from torchrl_srl.experiments.manifest import read_manifest, relaunch_command, write_manifest
+from torchrl_srl.experiments.report import CHECK
 
 
 def _grid(name, tmp_path, **kwargs):
@@ -212,6 +213,17 @@ def test_a_launch_of_some_variants_adds_to_the_folders_manifest_instead_of_repla
         "alt/track1/seed0",
         "alt/track1/seed1",
     ]
+
+
+@pytest.mark.parametrize("name", experiment_names(CONFIG_DIR))
+def test_every_claim_check_compares_two_variants_of_its_experiment(name):
+    experiment = load_experiment(CONFIG_DIR, name)
+    for claim in experiment.get("claims", []):
+        (checks,) = [claim[key] for key in ("expect", "expect_no_gain") if key in claim]
+        for check in checks:
+            match = CHECK.match(check)
+            assert match, f"{name}: {claim.claim!r}: {check!r}"
+            assert {*match.group(1, 2)} <= {*experiment.variants}, f"{name}: {check!r}"
 
 
 def test_the_manifest_says_whose_claims_the_experiment_checks(tmp_path):

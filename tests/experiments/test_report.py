@@ -244,6 +244,29 @@ def test_a_check_two_variants_do_not_separate_is_not_resolved(results_folder):
     assert low < 0.5 < high and claim["verdict"] == "not resolved"
 
 
+def test_a_no_gain_claim_is_contradicted_by_a_gain_and_consistent_without_one(results_folder):
+    _with_claims(
+        results_folder,
+        [
+            {"claim": "alt gains nothing", "expect_no_gain": ["alt > rl on test"]},
+            {"claim": "rl gains nothing", "expect_no_gain": ["rl > alt on test"]},
+        ],
+    )
+    claims = {c["claim"]: c for c in build_summary(results_folder)["claims"]}
+    assert claims["alt gains nothing"]["verdict"] == "contradicted"
+    rl = claims["rl gains nothing"]
+    assert rl["verdict"] == "consistent (no check shows a gain)"
+    assert rl["checks"][0]["verdict"] == "reversed"  # the check itself reads as any other
+
+
+def test_a_claim_with_both_or_neither_expectation_is_named(results_folder):
+    check = ["alt > rl on test"]
+    for claim in ({"claim": "c"}, {"claim": "c", "expect": check, "expect_no_gain": check}):
+        _with_claims(results_folder, [claim])
+        with pytest.raises(ValueError, match="claim 'c': expected one of expect or expect_no"):
+            build_summary(results_folder)
+
+
 def test_a_malformed_check_is_named(results_folder):
     _with_claims(results_folder, [{"claim": "vague", "expect": ["alt beats rl"]}])
     with pytest.raises(ValueError, match="check 'alt beats rl' is not"):

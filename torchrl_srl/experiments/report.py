@@ -225,12 +225,19 @@ def _claim(entry, matrices: dict) -> dict:
     """One claim of the paper with a verdict per check and overall.
 
     A check "a > b on <kind>" holds when the 95% CI of P(a > b) lies above 0.5, is reversed
-    when it lies below, and is not resolved when it contains 0.5 (or there is no CI). The claim
-    holds when every check does, is contradicted when any check is reversed, else not resolved.
-    Checks whose variants the report lacks are left out.
+    when it lies below, and is not resolved when it contains 0.5 (or there is no CI). A claim
+    that ``expect``s its checks holds when every check does, is contradicted when any check is
+    reversed, else not resolved. A claim that a change gains nothing (``expect_no_gain``, e.g.
+    Fig. 4's "little to be gained from sample reuse beyond 16" as ``rl_k32 > rl on train``) is
+    contradicted when any check holds, else consistent: no check shows a gain, which two seeds
+    cannot prove to be none. Checks whose variants the report lacks are left out.
     """
+    keys = [key for key in ("expect", "expect_no_gain") if key in entry]
+    if len(keys) != 1:
+        raise ValueError(f"claim {entry.claim!r}: expected one of expect or expect_no_gain")
+    no_gain = keys == ["expect_no_gain"]
     checks = []
-    for text in entry.expect:
+    for text in entry[keys[0]]:
         match = CHECK.match(text)
         if match is None:
             raise ValueError(
@@ -252,6 +259,8 @@ def _claim(entry, matrices: dict) -> dict:
     verdicts = {check["verdict"] for check in checks}
     if not checks:
         overall = "not tested (its variants are not in this report)"
+    elif no_gain:
+        overall = "contradicted" if "holds" in verdicts else "consistent (no check shows a gain)"
     elif verdicts == {"holds"}:
         overall = "holds"
     elif "reversed" in verdicts:

@@ -16,3 +16,13 @@ variants:
   rl: {from: fig3}
   alt: {from: fig3}
 compare: [[srl_rl, rl], [srlrl_rl, rl], [srl_alt, alt], [srlrl_alt, alt], [alt, srlrl_fixed]]
+# The paper's statements on Fig. 6 (§V "Pre-training"); see fig3.yaml for the checks.
+claims:
+  - claim: "pre-training enables quick adaptation to a new track"
+    expect: [srl_rl > rl on speed, srlrl_rl > rl on speed, srl_alt > alt on speed,
+             srlrl_alt > alt on speed]
+  - claim: "pre-training can help generalisation"
+    expect: [srl_rl > rl on test, srlrl_rl > rl on test, srl_alt > alt on test,
+             srlrl_alt > alt on test]
+  - claim: "a fixed pre-trained representation is not competitive on the training track"
+    expect: [rl > srl_fixed on train, rl > srlrl_fixed on train, alt > srlrl_fixed on train]
