@@ -46,6 +46,27 @@ def test_fixed_representation_after_pretraining_trains_only_the_q_head(smoke_con
     assert not torch.equal(final["q_head.module.weight"], pretrained["q_head.module.weight"])
 
 
+@pytest.mark.torcs
+def test_pretraining_on_real_torcs_collects_on_the_fifth_track_and_tests_on_the_pool(
+    smoke_config, tmp_path
+):
+    cfg = smoke_config(
+        "pretrain_torcs", "tracks=torcs", VECTOR_ONLY, "method=fixed", "pretrain.objective=srl"
+    )
+    result = pretrain_and_train(cfg, run_dir=tmp_path)
+    assert result["env_steps"] == cfg.total_steps
+    collected = (tmp_path / "collect" / "episodes.jsonl").read_text().splitlines()
+    assert collected and {json.loads(line)["track"] for line in collected} == {"forza"}
+    trained = (tmp_path / "train" / "episodes.jsonl").read_text().splitlines()
+    assert {json.loads(line)["track"] for line in trained} == {"g-track-1"}
+    evaluations = (tmp_path / "train" / "eval.jsonl").read_text().splitlines()
+    assert {json.loads(line)["track"] for line in evaluations} == {
+        "e-track-2",
+        "e-track-3",
+        "e-track-4",
+    }
+
+
 def test_pretraining_with_rl_loss_then_alt_starts_from_the_pretrained_model(
     smoke_config, tmp_path, monkeypatch
 ):
