@@ -193,8 +193,7 @@ CHECK = re.compile(r"^(\w+) > (\w+) on (test|train|speed)$")
 #: Where a folder whose manifest predates ``claims`` finds its experiment's.
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "recipes" / "config" / "experiment"
 ON = {"test": "test pairs", "train": "train tracks", "speed": "training speed"}
-#: Whose claims an experiment checks, and how a report heads them.
-CLAIMS_BY = ("paper", "ours")
+#: Whose claims an experiment checks (``claims_by``), and how a report heads them.
 CLAIMS_HEAD = {"paper": "The paper's claims (§V)", "ours": "Our claims (not the paper's)"}
 
 
@@ -207,8 +206,9 @@ def claims_by(manifest) -> str:
     """Whose claims they are: ``paper`` (§V's statements) or ``ours`` (e.g. dynamic scaling,
     which the paper leaves to future work)."""
     by = _experiment_key(manifest, "claims_by", "paper")
-    if by not in CLAIMS_BY:
-        raise ValueError(f"claims_by={by!r} in {manifest.experiment}: expected one of {CLAIMS_BY}")
+    if by not in CLAIMS_HEAD:
+        known = list(CLAIMS_HEAD)
+        raise ValueError(f"claims_by={by!r} in {manifest.experiment}: expected one of {known}")
     return by
 
 
@@ -222,7 +222,7 @@ def _experiment_key(manifest, key: str, default):
 
 
 def _claim(entry, matrices: dict) -> dict:
-    """One claim of the paper with a verdict per check and overall.
+    """One claim (the paper's, or ours) with a verdict per check and overall.
 
     A check "a > b on <kind>" holds when the 95% CI of P(a > b) lies above 0.5, is reversed
     when it lies below, and is not resolved when it contains 0.5 (or there is no CI). A claim
