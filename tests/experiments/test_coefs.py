@@ -103,6 +103,28 @@ def test_the_report_refuses_a_folder_whose_runs_used_different_tables(results_fo
     assert "alt/track2/seed1" in str(error.value)
 
 
+def test_a_run_that_records_no_table_is_the_table_its_values_hash_to(results_folder):
+    # Runs made before runs recorded their table (fig3-short's sim and alt) beside runs that
+    # record it: reported where their c_i and c_Qfix are the table's, refused where not.
+    table = load_coefs_table(CONFIG_DIR, "procedural_pixels_track_car")
+    record = {"name": "procedural_pixels_track_car", "sha256": table_sha256(table)}
+    for run_dir in results_folder.glob("*/*/seed*"):
+        variant = run_dir.parts[-3]
+        _record_table(run_dir, variant, None if variant == "rl" else record)
+    old = results_folder / "alt" / "track2" / "seed1"
+    values = OmegaConf.to_container(table)
+    _record_table(old, "alt", None)
+    config = OmegaConf.load(old / "config.yaml")
+    config.srl = values
+    OmegaConf.save(config, old / "config.yaml")
+    load_results(results_folder)
+    config.srl.coefs.slowness = 1.0
+    OmegaConf.save(config, old / "config.yaml")
+    with pytest.raises(ValueError, match="mixes c_i tables") as error:
+        load_results(results_folder)
+    assert "'none recorded': ['alt/track2/seed1']" in str(error.value)
+
+
 def test_calibrate_writes_the_table_of_the_setting_it_is_given(tmp_path):
     config_dir = tmp_path / "config"
     import shutil

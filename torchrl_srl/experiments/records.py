@@ -4,8 +4,9 @@ Only each run's ``config.yaml``, ``episodes.jsonl`` and ``eval.jsonl`` are read 
 checkpoint), so a folder of records can be committed and reported anywhere. A folder is refused,
 naming the runs, when runs of its manifest are missing or unfinished (no evaluation at the
 run's last step), when its variants do not cover the same train tracks and seeds (a grid part
-launched), when its runs ran different budgets or different c_i tables, or when a run has no
-first episode (the 0 of the paper's scale).
+launched), when its runs ran different budgets or different c_i tables (a run made before runs
+recorded their table is the table its own c_i and c_Qfix hash to), or when a run has no first
+episode (the 0 of the paper's scale).
 """
 
 from __future__ import annotations
@@ -15,8 +16,12 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from torchrl_srl.experiments.coefs import table_sha256
 from torchrl_srl.experiments.manifest import read_manifest, relaunch_command
 from torchrl_srl.jsonl import read_records
+
+#: A run's ``coefs_table`` where its config names no table (runs made before runs recorded one).
+UNRECORDED = "none recorded"
 
 
 @dataclass(frozen=True)
@@ -33,6 +38,9 @@ class RunRecords:
     #: "<name> <sha256>" of the run's shared c_i table, "none recorded" where its config names
     #: none, None for ``rl`` (it trains no SRL term, so no table weighs anything of it)
     coefs_table: str | None = None
+    #: :func:`table_sha256` of the c_i and c_Qfix the run trained with (None where they are not
+    #: numbers): a run that records no table is the table whose hash its values have
+    coefs_values: str | None = None
 
 
 def load_results(
@@ -83,7 +91,7 @@ def load_results(
     tables: dict[str, list[str]] = {}
     for run in runs:
         if run.coefs_table is not None:
-            tables.setdefault(run.coefs_table, []).append(run.name)
+            tables.setdefault(_table_of(run, runs), []).append(run.name)
     if len(tables) > 1:
         raise ValueError(
             f"{folder} mixes c_i tables; runs per table: {dict(sorted(tables.items()))}"
@@ -138,6 +146,7 @@ def _load_run(folder: Path, entry: DictConfig) -> RunRecords | None:
         episodes=tuple(read_records(paths[1])),
         evaluations=evaluations,
         coefs_table=_coefs_table(config),
+        coefs_values=_coefs_values(config),
     )
 
 
@@ -145,4 +154,24 @@ def _coefs_table(config: DictConfig) -> str | None:
     if config.get("method") == "rl":
         return None
     table = config.get("srl", {}).get("coefs_table")
-    return "none recorded" if table is None else f"{table.name} {table.sha256}"
+    return UNRECORDED if table is None else f"{table.name} {table.sha256}"
+
+
+def _coefs_values(config: DictConfig) -> str | None:
+    srl = config.get("srl", {})
+    coefs, qfix = srl.get("coefs"), srl.get("qfix_coef")
+    if config.get("method") == "rl" or not isinstance(coefs, DictConfig):
+        return None
+    if not isinstance(qfix, (int, float)):
+        return None
+    return table_sha256(srl)
+
+
+def _table_of(run: RunRecords, runs: list[RunRecords]) -> str:
+    """The run's c_i table: the one it records; for a run made before runs recorded their table,
+    the table another run records whose hash this run's own values have (else "none recorded")."""
+    if run.coefs_table != UNRECORDED:
+        return run.coefs_table
+    recorded = {r.coefs_table for r in runs} - {None, UNRECORDED}
+    matching = [table for table in recorded if table.rsplit(" ", 1)[-1] == run.coefs_values]
+    return matching[0] if matching else UNRECORDED
