@@ -4,6 +4,7 @@ device: cpu
 threads: 1
 compile: false
 precision: fp32
+torchrl_fast_paths: true
 run_dir: null
 resume: null
 env:
@@ -47,8 +48,15 @@ srl:
     diversity: 0.2636
     inverse_dynamics: 0.6012
     forward_dynamics: 0.1007
+  dynamic:
+    refresh_updates: 100
+    horizon_updates: 2000
+  coefs_table:
+    name: procedural_pixels_track_car
+    sha256: 0cbaa9d96a420c46
   srl_coef: 0.5
   qfix_coef: 0
+  qfix_actions: all
   alt_phase_updates: 256
 collector:
   init_random_steps: 2000
@@ -68,6 +76,7 @@ buffer:
   batch_size: 16
   sample_reuse: 16
   min_size: 256
+  random_shift: 0
 eval:
   interval_steps: 10000
   steps: 2000
