@@ -11,6 +11,8 @@ campaigns:
   - report: fig5-torcs-40k
     title: "Fig. 5 on real TORCS: the ablation, range finders and speeds (no camera)"
     earlier: [fig5-torcs-40k/seeds-1]
+  - report: fig4-torcs-40k
+    title: "Fig. 4 on real TORCS: sample reuse K = 8, 16, 32, range finders and speeds (no camera)"
   - report: dynamic-torcs-40k
     title: "Dynamic loss scaling on real TORCS, range finders and speeds (no camera)"
   - report: fig3-short/seeds-2
