@@ -10,7 +10,7 @@ campaigns:
     earlier: [fig3-torcs-40k/seeds-2, fig3-torcs-40k/seeds-3]
   - report: fig5-torcs-40k
     title: "Fig. 5 on real TORCS: the ablation, range finders and speeds (no camera)"
-    earlier: [fig5-torcs-40k/seeds-1]
+    earlier: [fig5-torcs-40k/seeds-1, fig5-torcs-40k/seeds-2]
   - report: fig4-torcs-40k
     title: "Fig. 4 on real TORCS: sample reuse K = 8, 16, 32, range finders and speeds (no camera)"
   - report: dynamic-torcs-40k

@@ -1,7 +1,7 @@
 experiment: fig5
 figure: fig5
 budget: 40k
-seeds: 2
+seeds: 3
 modalities:
 - track
 - car
@@ -74,6 +74,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_no_autoencoding/g-track-1/seed1
+- variant: alt_no_autoencoding
+  train_track: e-track-2
+  seed: 2
+  dir: alt_no_autoencoding/e-track-2/seed2
+- variant: alt_no_autoencoding
+  train_track: e-track-3
+  seed: 2
+  dir: alt_no_autoencoding/e-track-3/seed2
+- variant: alt_no_autoencoding
+  train_track: e-track-4
+  seed: 2
+  dir: alt_no_autoencoding/e-track-4/seed2
+- variant: alt_no_autoencoding
+  train_track: g-track-1
+  seed: 2
+  dir: alt_no_autoencoding/g-track-1/seed2
 - variant: alt_no_reward_prediction
   train_track: e-track-2
   seed: 0
@@ -106,6 +122,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_no_reward_prediction/g-track-1/seed1
+- variant: alt_no_reward_prediction
+  train_track: e-track-2
+  seed: 2
+  dir: alt_no_reward_prediction/e-track-2/seed2
+- variant: alt_no_reward_prediction
+  train_track: e-track-3
+  seed: 2
+  dir: alt_no_reward_prediction/e-track-3/seed2
+- variant: alt_no_reward_prediction
+  train_track: e-track-4
+  seed: 2
+  dir: alt_no_reward_prediction/e-track-4/seed2
+- variant: alt_no_reward_prediction
+  train_track: g-track-1
+  seed: 2
+  dir: alt_no_reward_prediction/g-track-1/seed2
 - variant: alt_no_slowness_diversity
   train_track: e-track-2
   seed: 0
@@ -138,6 +170,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_no_slowness_diversity/g-track-1/seed1
+- variant: alt_no_slowness_diversity
+  train_track: e-track-2
+  seed: 2
+  dir: alt_no_slowness_diversity/e-track-2/seed2
+- variant: alt_no_slowness_diversity
+  train_track: e-track-3
+  seed: 2
+  dir: alt_no_slowness_diversity/e-track-3/seed2
+- variant: alt_no_slowness_diversity
+  train_track: e-track-4
+  seed: 2
+  dir: alt_no_slowness_diversity/e-track-4/seed2
+- variant: alt_no_slowness_diversity
+  train_track: g-track-1
+  seed: 2
+  dir: alt_no_slowness_diversity/g-track-1/seed2
 - variant: alt_no_dynamics
   train_track: e-track-2
   seed: 0
@@ -170,6 +218,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_no_dynamics/g-track-1/seed1
+- variant: alt_no_dynamics
+  train_track: e-track-2
+  seed: 2
+  dir: alt_no_dynamics/e-track-2/seed2
+- variant: alt_no_dynamics
+  train_track: e-track-3
+  seed: 2
+  dir: alt_no_dynamics/e-track-3/seed2
+- variant: alt_no_dynamics
+  train_track: e-track-4
+  seed: 2
+  dir: alt_no_dynamics/e-track-4/seed2
+- variant: alt_no_dynamics
+  train_track: g-track-1
+  seed: 2
+  dir: alt_no_dynamics/g-track-1/seed2
 - variant: alt_no_temporal
   train_track: e-track-2
   seed: 0
@@ -202,6 +266,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: alt_no_temporal/g-track-1/seed1
+- variant: alt_no_temporal
+  train_track: e-track-2
+  seed: 2
+  dir: alt_no_temporal/e-track-2/seed2
+- variant: alt_no_temporal
+  train_track: e-track-3
+  seed: 2
+  dir: alt_no_temporal/e-track-3/seed2
+- variant: alt_no_temporal
+  train_track: e-track-4
+  seed: 2
+  dir: alt_no_temporal/e-track-4/seed2
+- variant: alt_no_temporal
+  train_track: g-track-1
+  seed: 2
+  dir: alt_no_temporal/g-track-1/seed2
 - variant: alt
   train_track: e-track-2
   seed: 0
@@ -234,6 +314,22 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: ../fig3-torcs-40k/alt/g-track-1/seed1
+- variant: alt
+  train_track: e-track-2
+  seed: 2
+  dir: ../fig3-torcs-40k/alt/e-track-2/seed2
+- variant: alt
+  train_track: e-track-3
+  seed: 2
+  dir: ../fig3-torcs-40k/alt/e-track-3/seed2
+- variant: alt
+  train_track: e-track-4
+  seed: 2
+  dir: ../fig3-torcs-40k/alt/e-track-4/seed2
+- variant: alt
+  train_track: g-track-1
+  seed: 2
+  dir: ../fig3-torcs-40k/alt/g-track-1/seed2
 - variant: rl
   train_track: e-track-2
   seed: 0
@@ -266,3 +362,19 @@ runs:
   train_track: g-track-1
   seed: 1
   dir: ../fig3-torcs-40k/rl/g-track-1/seed1
+- variant: rl
+  train_track: e-track-2
+  seed: 2
+  dir: ../fig3-torcs-40k/rl/e-track-2/seed2
+- variant: rl
+  train_track: e-track-3
+  seed: 2
+  dir: ../fig3-torcs-40k/rl/e-track-3/seed2
+- variant: rl
+  train_track: e-track-4
+  seed: 2
+  dir: ../fig3-torcs-40k/rl/e-track-4/seed2
+- variant: rl
+  train_track: g-track-1
+  seed: 2
+  dir: ../fig3-torcs-40k/rl/g-track-1/seed2
